@@ -1,0 +1,185 @@
+"""Error analysis of a flex2 recording: reads only the MCAP (ours or `ros2 bag record`'s).
+
+States (/joint_states) and references (/arm/reference) are paired by header stamp. Errors are reported in
+the reading the published tables need (`ERROR_READING`, see docs/flex2-model.md): e_i = x_i − x̃_i.
+The text defines e = x̃ − x, but Table 3 is reproduced only with the opposite sign; this is the one place
+that reading lives. The windowed statistic of Tables 3–7 is, for each e_i, the value (with its sign) at the
+sample of largest |e_i| in the window.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from arm_bringup.bag_reader import joint_state_arrays, read_bag
+from arm_sim.flex2_model import JOINT_NAMES
+
+ERROR_READING = "x - x_ref"          # the published tables' sign (the printed definition is x_ref − x)
+ERROR_SIGN = +1.0                    # e = ERROR_SIGN · (x − x̃)
+ERROR_NAMES = tuple(f"e{i}" for i in range(1, 9))
+POSITION_ERRORS = ("e1", "e3", "e5", "e7")
+ANALYSED_TOPICS = ("/joint_states", "/arm/reference", "/diagnostics", "/arm/controller_design")
+
+
+@dataclass
+class Flex2Recording:
+    t: np.ndarray                 # s, stamps where both state and reference exist
+    x: np.ndarray                 # (n, 8)
+    x_ref: np.ndarray             # (n, 8)
+    motor_torque: np.ndarray      # (n, 2) N·m, k_t·U at each step's start
+    run_info: dict
+    diagnostics: list
+    design: dict | None
+    truncated: bool
+    truncation_reason: str
+    duplicates: int
+    path: Path = field(default=Path("."))
+
+    @property
+    def errors(self) -> np.ndarray:
+        return ERROR_SIGN * (self.x - self.x_ref)
+
+
+def _state_columns(names, position, velocity):
+    index = {n: i for i, n in enumerate(names)}
+    missing = [j for j in JOINT_NAMES if j not in index]
+    if missing:
+        raise ValueError(f"joints {missing} missing from the recording (names: {names})")
+    x = np.empty((position.shape[0], 8))
+    for k, j in enumerate(JOINT_NAMES):
+        x[:, 2 * k], x[:, 2 * k + 1] = position[:, index[j]], velocity[:, index[j]]
+    return x
+
+
+def _reference_arrays(bag):
+    stamps, rows = [], []
+    seen = set()
+    for _, msg in bag.messages.get("/arm/reference", []):
+        s = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+        if s in seen:
+            continue
+        seen.add(s)
+        index = {n: i for i, n in enumerate(msg.joint_names)}
+        pt = msg.points[0]
+        row = []
+        for j in JOINT_NAMES:
+            row += [pt.positions[index[j]], pt.velocities[index[j]]]
+        stamps.append(s)
+        rows.append(row)
+    order = np.argsort(stamps)
+    return np.array(stamps, dtype=np.int64)[order], np.array(rows, dtype=float).reshape(-1, 8)[order]
+
+
+def load_recording(path: str | Path) -> Flex2Recording:
+    bag = read_bag(path, topics=ANALYSED_TOPICS)
+    js = joint_state_arrays(bag, "/joint_states")
+    x = _state_columns(js.names, js.position, js.velocity)
+    index = {n: i for i, n in enumerate(js.names)}
+    torque = np.column_stack([js.effort[:, index[m]] for m in ("motor1", "motor2")])
+    ref_stamps, x_ref = _reference_arrays(bag)
+    common, i_state, i_ref = np.intersect1d(js.stamps_ns, ref_stamps, return_indices=True)
+    info = {}
+    for record in bag.metadata_named("arm_run"):
+        info = {k: json.loads(v) for k, v in record.items()}
+    design = None
+    for _, msg in bag.messages.get("/arm/controller_design", []):
+        design = json.loads(msg.data)
+    diagnostics = []
+    for _, msg in bag.messages.get("/diagnostics", []):
+        for s in msg.status:
+            diagnostics.append({"name": s.name, "level": int.from_bytes(s.level, "little")
+                                if isinstance(s.level, bytes) else int(s.level), "message": s.message,
+                                "values": {v.key: v.value for v in s.values}})
+    return Flex2Recording(common / 1e9, x[i_state], x_ref[i_ref], torque[i_state], info, diagnostics, design,
+                          bag.truncated, bag.truncation_reason or "", js.duplicates, Path(path))
+
+
+def windowed_extremes(t: np.ndarray, e: np.ndarray, window: tuple[float, float]) -> dict:
+    """For each column: max |e| in the window and the signed value at that sample (Tables 3–7)."""
+    t0, t1 = window
+    mask = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+    if not mask.any():
+        raise ValueError(f"no samples in the window [{t0}, {t1}] s (recording spans "
+                         f"{t[0] if len(t) else float('nan'):.3f}–{t[-1] if len(t) else float('nan'):.3f} s)")
+    ew = e[mask]
+    i = np.argmax(np.abs(ew), axis=0)
+    return {name: {"max_abs": float(abs(ew[i[k], k])), "signed": float(ew[i[k], k])}
+            for k, name in enumerate(ERROR_NAMES)}
+
+
+def last_diagnostic_values(diagnostics: list, name: str) -> dict:
+    values = {}
+    for d in diagnostics:
+        if d["name"] == name:
+            values = d["values"]
+    return values
+
+
+def analyse(rec: Flex2Recording, window: tuple[float, float] | None = None, published: dict | None = None) -> dict:
+    """The report of one run (report.json): errors in the window, currents, counts, the published match."""
+    if not len(rec.t):
+        raise ValueError(f"{rec.path}: no state with a matching reference was recorded")
+    if window is None:
+        window = tuple(rec.run_info.get("window", (rec.t[0], rec.t[-1])))
+    window_note = ""
+    t_end = float(rec.t[-1])
+    if float(window[0]) >= t_end:
+        # A run shorter than the published window (a short test run): analyse its last quarter, and say so.
+        window_note = f"the run ends at {t_end:g} s, before the window {list(window)}: last quarter used"
+        window = (0.75 * t_end, t_end)
+    window = (float(window[0]), min(float(window[1]), t_end))
+    errors = windowed_extremes(rec.t, rec.errors, window)
+    settings = rec.run_info.get("settings", {})
+    k_t = float(settings.get("k_t", 0.8))
+    current = rec.motor_torque / k_t
+    sim = last_diagnostic_values(rec.diagnostics, "sim")
+    driver = last_diagnostic_values(rec.diagnostics, "current_driver")
+    report = {
+        "scenario": rec.run_info.get("scenario", "unknown"),
+        "system": "flex2",
+        "controller": settings.get("controller", "unknown"),
+        "settings": settings,
+        "error_definition": ERROR_READING,
+        "window": list(window),
+        "window_note": window_note,
+        "errors": errors,
+        "currents": {
+            "peak_abs_A": [float(v) for v in np.max(np.abs(current), axis=0)],
+            "steady_A": [float(v) for v in current[-1]],
+            "note": "motor current at the start of each step; in policy mode the drive's current varies within the step",
+        },
+        "steps": int(sim.get("steps", len(rec.t) - 1)),
+        "wall_s": float(sim.get("wall_s", "nan")),
+        "steps_per_s": float(sim.get("steps_per_s", "nan")),
+        "counts": {
+            "rejected": int(driver.get("rejected", 0)),
+            "stale": int(sim.get("stale", 0)),
+            "retransmits": int(sim.get("retransmits", 0)),
+            "duplicate_states": int(rec.duplicates),
+            "saturated": int(driver.get("saturated", 0)),
+        },
+        "sim_exit_code": int(sim.get("exit_code", -1)) if sim else None,
+        "sim_message": next((d["message"] for d in reversed(rec.diagnostics) if d["name"] == "sim"), ""),
+        "truncated": rec.truncated,
+        "truncation_reason": rec.truncation_reason,
+        "design": rec.design,
+        "samples": int(len(rec.t)),
+    }
+    if published and not window_note:
+        report["published"] = compare(errors, published)
+    return report
+
+
+def compare(errors: dict, published: dict) -> dict:
+    """Ours beside the published value: relative difference, sign agreement."""
+    out = {}
+    for name, ref in published.items():
+        ours = errors[name]["signed"]
+        rel = (ours - ref) / abs(ref) if ref else math.nan
+        out[name] = {"published": ref, "ours": ours, "relative_difference": rel,
+                     "same_sign": bool(np.sign(ours) == np.sign(ref))}
+    return out

@@ -1,0 +1,157 @@
+"""`arm`: run scenarios through the distributed stack, analyse recordings, list scenarios.
+
+    arm run SCENARIO [--set key=value ...] [--out DIR]
+    arm analyze PATH [--window T0 T1] [--json]
+    arm list
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import sys
+import time
+from pathlib import Path
+
+from arm_bringup import analysis, published, report, scenarios, stacks
+from arm_bringup.launcher import LaunchError, launch
+from arm_common.parameters import ParameterError
+
+PROGRESS = re.compile(rb"progress (\d+)/(\d+)")
+
+
+def repo_bags_dir() -> Path:
+    return Path(os.environ.get("ARM_BAGS_DIR", Path.cwd() / "bags"))
+
+
+def default_out(scn: scenarios.Scenario) -> Path:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    tag = "_".join(f"{k}-{v}" for k, v in sorted(scn.overrides.items()))
+    name = f"{scn.name}_{stamp}" + (f"_{tag}" if tag else "")
+    return repo_bags_dir() / re.sub(r"[^A-Za-z0-9_.=-]+", "-", name)[:150]
+
+
+class ProgressBar:
+    """A one-line progress bar from the simulator's `progress k/N` log lines (stderr, not on pipes)."""
+
+    def __init__(self, stream=sys.stderr):
+        self.stream = stream
+        self.enabled = stream.isatty()
+        self.last = None
+
+    def __call__(self, sim_log: Path):
+        try:
+            with open(sim_log, "rb") as f:
+                f.seek(max(0, os.path.getsize(sim_log) - 200))
+                hits = PROGRESS.findall(f.read())
+        except OSError:
+            return
+        if not hits:
+            return
+        k, n = (int(v) for v in hits[-1])
+        if (k, n) == self.last:
+            return
+        self.last = (k, n)
+        frac = k / n if n else 0
+        bar = "#" * int(40 * frac)
+        text = f"\r[{bar:<40}] {100 * frac:5.1f} % step {k}/{n}"
+        if self.enabled:
+            self.stream.write(text)
+            self.stream.flush()
+
+    def close(self):
+        if self.enabled and self.last:
+            self.stream.write("\n")
+
+
+def analyse_and_write(path: Path, window=None, plots=True) -> dict:
+    rec = analysis.load_recording(path)
+    info = rec.run_info
+    pub = published.published_for(info.get("scenario", ""), info.get("settings", {})) if info else None
+    rep = analysis.analyse(rec, window, pub)
+    out_dir = path if path.is_dir() else path.parent
+    report.write(rec, rep, out_dir, with_plots=plots)
+    return rep
+
+
+def cmd_run(args) -> int:
+    try:
+        scn = scenarios.load(args.scenario).with_overrides(scenarios.parse_sets(args.set or []))
+        nodes = stacks.resolve(scn.system, scn.settings)
+    except (ValueError, FileNotFoundError, ParameterError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    out = Path(args.out) if args.out else default_out(scn)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    run_info = {"scenario": scn.name, "system": scn.system, "settings": scn.settings,
+                "overrides": scn.overrides, "window": list(scn.window),
+                "nodes": {n.name: n.params for n in nodes}}
+    print(f"running {scn.name} ({', '.join(f'{k}={v}' for k, v in scn.overrides.items()) or 'defaults'}) "
+          f"-> {out}", file=sys.stderr)
+    bar = ProgressBar()
+    try:
+        result = launch(nodes, out, run_info, progress=bar)
+    except LaunchError as err:
+        bar.close()
+        print(f"error: {err}", file=sys.stderr)
+        return err.exit_code
+    bar.close()
+    print(f"stack: {result.message} (exit {result.exit_code}, ROS_DOMAIN_ID={result.domain}, "
+          f"{result.wall_s:.1f} s)", file=sys.stderr)
+    if not (out / "metadata.yaml").exists():
+        print(f"error: no recording was written; node logs in {out.parent}", file=sys.stderr)
+        return result.exit_code or 1
+    rep = analyse_and_write(out, plots=not args.no_plots)
+    print(report.markdown(rep))
+    print(f"recording and report: {out}", file=sys.stderr)
+    return result.exit_code
+
+
+def cmd_analyze(args) -> int:
+    path = Path(args.path)
+    if not path.exists():
+        print(f"error: {path} does not exist", file=sys.stderr)
+        return 2
+    rep = analyse_and_write(path, tuple(args.window) if args.window else None, plots=not args.no_plots)
+    if args.json:
+        print(json.dumps(rep, indent=2, default=float))
+    else:
+        print(report.markdown(rep))
+    return 0
+
+
+def cmd_list(args) -> int:
+    for scn in scenarios.available():
+        keys = ", ".join(f"{k}={v}" for k, v in scn.settings.items())
+        print(f"{scn.name:18s} {scn.description}\n{'':18s} settings: {keys}")
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="arm", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run a scenario through the distributed stack, record and analyse it")
+    r.add_argument("scenario")
+    r.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario setting")
+    r.add_argument("--out", help="bag directory to create (default bags/<scenario>_<time>...)")
+    r.add_argument("--no-plots", action="store_true")
+    r.set_defaults(func=cmd_run)
+    a = sub.add_parser("analyze", help="analyse a recording (bag directory or .mcap)")
+    a.add_argument("path")
+    a.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"))
+    a.add_argument("--json", action="store_true")
+    a.add_argument("--no-plots", action="store_true")
+    a.set_defaults(func=cmd_analyze)
+    li = sub.add_parser("list", help="list scenarios")
+    li.set_defaults(func=cmd_list)
+    return p
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

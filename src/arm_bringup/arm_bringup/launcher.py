@@ -1,0 +1,223 @@
+"""The project's launcher: every node of a run as its own OS process, the way `ros2 run` starts it.
+
+Each run gets a free ROS_DOMAIN_ID (1–100: a lock file for our own runs plus a check that no DDS
+participant holds the domain's port) and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST. Each node gets a ROS 2
+parameter file, its own process group and a log file under `<bag>/logs/`. The recorder starts first and
+the simulator last; when the simulator ends, the other nodes get SIGINT, the recorder closes the bag once
+their publishers are gone. SIGINT/SIGTERM to the launcher stop every node; a node that fails is named.
+"""
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from arm_bringup.stacks import NodeSpec
+
+DOMAIN_RANGE = range(1, 101)
+LOCK_DIR = Path(os.environ.get("ARM_LOCK_DIR", "/tmp/arm_stack_domains"))
+STOP_TIMEOUT_S = 10.0
+RECORDER_TIMEOUT_S = 60.0
+EXIT_BAD_PARAMETER = 2
+EXIT_INTERRUPTED = 130
+
+
+class LaunchError(RuntimeError):
+    def __init__(self, message: str, exit_code: int = 1):
+        super().__init__(message)
+        self.exit_code = exit_code
+
+
+def _domain_port_free(domain: int) -> bool:
+    """RTPS: participant 0 of a domain binds unicast port 7400 + 250·domain + 10 (PB + DG·d + d1)."""
+    port = 7400 + 250 * domain + 10
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
+
+
+class DomainLease:
+    """Holds a ROS_DOMAIN_ID for the length of a run (flock on a file: released even if we are killed)."""
+
+    def __init__(self, preferred: int | None = None):
+        LOCK_DIR.mkdir(parents=True, exist_ok=True)
+        order = list(DOMAIN_RANGE)
+        start = (os.getpid() % len(order)) if preferred is None else order.index(preferred)
+        for domain in order[start:] + order[:start]:
+            handle = open(LOCK_DIR / f"{domain}.lock", "w")
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                handle.close()
+                continue
+            if _domain_port_free(domain):
+                self.domain, self._handle = domain, handle
+                return
+            handle.close()
+        raise LaunchError("no free ROS_DOMAIN_ID in 1-100")
+
+    def release(self):
+        self._handle.close()
+
+
+def find_executable(package: str, executable: str) -> Path:
+    """<prefix>/lib/<package>/<executable> on AMENT_PREFIX_PATH, as `ros2 run` looks it up."""
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        candidate = Path(prefix) / "lib" / package / executable
+        if prefix and candidate.is_file():
+            return candidate
+    raise LaunchError(f"executable {package}/{executable} not found on AMENT_PREFIX_PATH "
+                      "(build the workspace: ./arm build)")
+
+
+def write_params_file(path: Path, node: str, params: dict) -> None:
+    """A ROS 2 parameter file (`node: ros__parameters: {...}`)."""
+    def plain(v):
+        return float(v) if isinstance(v, float) else v
+    path.write_text(yaml.safe_dump({node: {"ros__parameters": {k: plain(v) for k, v in params.items()}}},
+                                   sort_keys=True))
+
+
+@dataclass
+class Proc:
+    spec: NodeSpec
+    popen: subprocess.Popen
+    log: Path
+
+    @property
+    def name(self):
+        return self.spec.name
+
+    def signal(self, sig):
+        if self.popen.poll() is None:
+            try:
+                os.killpg(self.popen.pid, sig)
+            except ProcessLookupError:
+                pass
+
+    def stop(self, timeout: float = STOP_TIMEOUT_S) -> int:
+        self.signal(signal.SIGINT)
+        try:
+            return self.popen.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.signal(signal.SIGKILL)
+            return self.popen.wait()
+
+    def tail(self, n: int = 15) -> str:
+        try:
+            return "\n".join(self.log.read_text(errors="replace").splitlines()[-n:])
+        except OSError:
+            return ""
+
+
+@dataclass
+class LaunchResult:
+    exit_code: int
+    domain: int
+    wall_s: float
+    node_exit_codes: dict = field(default_factory=dict)
+    message: str = ""
+
+
+def node_environment(domain: int) -> dict:
+    env = dict(os.environ)
+    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", PYTHONUNBUFFERED="1")
+    return env
+
+
+def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
+           domain: int | None = None) -> LaunchResult:
+    """Run the stack to completion. `progress(k, n)` is called as the simulator reports progress."""
+    bag_dir = Path(bag_dir)
+    if bag_dir.exists():
+        raise LaunchError(f"{bag_dir} exists already; choose another --out")
+    work = bag_dir.parent / f".{bag_dir.name}.run"
+    (work / "params").mkdir(parents=True, exist_ok=True)
+    (work / "logs").mkdir(exist_ok=True)
+    lease = DomainLease(domain)
+    run_info = {**run_info, "ros_domain_id": lease.domain}
+    (work / "run_info.json").write_text(json.dumps(run_info, indent=2, default=str))
+    recorder = NodeSpec("arm_bringup", "recorder", "recorder",
+                        {"bag": str(bag_dir), "run_info": str(work / "run_info.json")})
+    order = [recorder] + nodes
+    env = node_environment(lease.domain)
+    procs: list[Proc] = []
+    interrupted = []
+
+    def on_signal(signum, frame):
+        interrupted.append(signum)
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    t0 = time.monotonic()
+    try:
+        for spec in order:
+            params_file = work / "params" / f"{spec.name}.yaml"
+            write_params_file(params_file, spec.name, spec.params)
+            exe = find_executable(spec.package, spec.executable)
+            log = work / "logs" / f"{spec.name}.log"
+            cmd = [str(exe), "--ros-args", "-r", f"__node:={spec.name}", "--params-file", str(params_file)]
+            with open(log, "wb") as out:
+                popen = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env,
+                                         start_new_session=True, stdin=subprocess.DEVNULL)
+            procs.append(Proc(spec, popen, log))
+        sim = procs[-1]
+        code, message = _supervise(procs, sim, interrupted, progress)
+        for p in procs:
+            if p is not sim and p.spec.name != "recorder":
+                p.stop()
+        rec = procs[0]
+        try:
+            rec.popen.wait(RECORDER_TIMEOUT_S if not interrupted else STOP_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            rec.stop()
+        if rec.popen.returncode not in (0, EXIT_INTERRUPTED) and code == 0:
+            code, message = 1, f"recorder failed (exit {rec.popen.returncode}):\n{rec.tail()}"
+        return LaunchResult(code, lease.domain, time.monotonic() - t0,
+                            {p.name: p.popen.returncode for p in procs}, message)
+    finally:
+        for p in procs:
+            p.stop(2.0)
+        for s, h in old.items():
+            signal.signal(s, h)
+        lease.release()
+        if bag_dir.exists():
+            shutil.move(str(work), str(bag_dir / "run"))
+
+
+def _supervise(procs: list[Proc], sim: Proc, interrupted: list, progress) -> tuple[int, str]:
+    """Wait for the simulator; a node that dies first ends the run and is named."""
+    while True:
+        if interrupted:
+            for p in reversed(procs[1:]):
+                p.signal(signal.SIGINT)
+            procs[0].signal(signal.SIGINT)
+            return EXIT_INTERRUPTED, f"interrupted by signal {interrupted[0]}"
+        for p in procs:
+            rc = p.popen.poll()
+            if rc is None or p is sim:
+                continue
+            if rc == EXIT_BAD_PARAMETER:
+                return EXIT_BAD_PARAMETER, f"node '{p.name}' rejected its parameters:\n{p.tail(5)}"
+            if sim.popen.poll() is None:
+                return 1, f"node '{p.name}' exited with code {rc} before the run ended:\n{p.tail()}"
+        rc = sim.popen.poll()
+        if rc is not None:
+            if rc == 0:
+                return 0, "run complete"
+            return rc, f"sim exited with code {rc}:\n{sim.tail()}"
+        if progress is not None:
+            progress(sim.log)
+        time.sleep(0.1)

@@ -1,0 +1,108 @@
+"""`recorder`: subscribes to every topic of the run with raw=True and writes a rosbag2-compatible MCAP.
+
+The raw CDR bytes go to disk as received (no re-serialisation: rclpy pads some messages). The run's
+scenario and resolved parameters (the file `run_info` names) are stored as an MCAP metadata record.
+The recording ends when the simulator has reported the end of the run and every publisher of the run
+has left the graph (then the queue is drained), or on SIGINT/SIGTERM; either way the file is closed with
+its summary and `metadata.yaml`. Small chunks keep a SIGKILLed recording readable up to its last chunk.
+"""
+from __future__ import annotations
+
+import json
+import signal
+import time
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from trajectory_msgs.msg import JointTrajectory
+from rclpy.qos import HistoryPolicy, QoSProfile
+
+from arm_bringup.bag_writer import BagWriter, qos_profiles_yaml
+from arm_common.node_runtime import RUN_QOS, RUN_QOS_DEPTH, LockstepNode, declare_parameters, main_for
+from arm_common.parameters import Param
+
+RUN_TOPICS = {
+    "/clock": Clock,
+    "/joint_states": JointState,
+    "/arm/reference": JointTrajectory,
+    "/arm/current/feedback": JointState,
+    "/arm/current/feedforward": JointState,
+    "/arm/motor_current": JointState,
+    "/arm/motor_command": JointState,
+    "/arm/controller_design": String,
+    "/diagnostics": DiagnosticArray,
+}
+OFFERED_QOS = qos_profiles_yaml(reliability="reliable", durability="transient_local", history="keep_last",
+                                depth=RUN_QOS_DEPTH)
+# Keep every sample until it is written: a recorder that falls behind must slow the writers, not drop data.
+RECORD_QOS = QoSProfile(reliability=RUN_QOS.reliability, durability=RUN_QOS.durability,
+                        history=HistoryPolicy.KEEP_ALL)
+DRAIN_QUIET_S = 0.3
+
+RECORDER_PARAMETERS = (
+    Param("bag", "str", "", "bag directory to create (its name is the run's name)"),
+    Param("topics", "str", ",".join(RUN_TOPICS), "comma-separated topics to record"),
+    Param("run_info", "str", "", "JSON file with the run's scenario and resolved parameters"),
+    Param("chunk_size", "int", 64 * 1024, "MCAP chunk size: a killed run loses at most one chunk", "bytes",
+          min=1024, max=64 * 1024 * 1024),
+)
+
+
+class RecorderNode(LockstepNode):
+    def __init__(self):
+        super().__init__("recorder")
+        c = self.cfg = declare_parameters(self, RECORDER_PARAMETERS)
+        if not c["bag"]:
+            from arm_common.node_runtime import NodeStartError
+            raise NodeStartError("recorder: parameter 'bag' = '' is invalid: allowed a bag directory path")
+        self.writer = BagWriter(Path(c["bag"]), storage_chunk_size=c["chunk_size"])
+        if c["run_info"]:
+            info = json.loads(Path(c["run_info"]).read_text())
+            self.writer.add_metadata("arm_run", {k: json.dumps(v) for k, v in info.items()})
+        self.topics = [t for t in c["topics"].split(",") if t]
+        for topic in self.topics:
+            msg_type = RUN_TOPICS[topic]
+            type_name = f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
+            self.writer.add_topic(topic, type_name, OFFERED_QOS)
+            self.create_subscription(msg_type, topic, self._writer_for(topic), RECORD_QOS, raw=True)
+        self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, RUN_QOS)
+        self.run_ended = False
+        self.stop_requested = False
+        self.last_message = time.monotonic()
+        self.create_timer(0.05, self.on_poll)
+        signal.signal(signal.SIGINT, self.on_signal)
+        signal.signal(signal.SIGTERM, self.on_signal)
+        self.interrupted = False
+
+    def _writer_for(self, topic):
+        def write(raw: bytes):
+            now = time.time_ns()
+            self.writer.write(topic, raw, now, now)
+            self.last_message = time.monotonic()
+        return write
+
+    def on_diagnostics(self, msg: DiagnosticArray):
+        if any(s.name == "sim" and any(v.key == "exit_code" for v in s.values) for s in msg.status):
+            self.run_ended = True
+
+    def on_signal(self, signum, frame):
+        self.interrupted = True
+        self.stop_requested = True
+
+    def on_poll(self):
+        publishers_left = any(self.count_publishers(t) > 0 for t in self.topics)
+        if (self.run_ended and not publishers_left) or self.stop_requested:
+            if time.monotonic() - self.last_message > DRAIN_QUIET_S:
+                self.done = True
+                self.exit_code = 130 if self.interrupted else 0
+
+    def close(self, ack_timeout_s: float = 0.0):
+        self.writer.close()
+        counts = self.writer.topic_message_counts()
+        self.get_logger().info(f"closed {self.cfg['bag']}: " + ", ".join(f"{t}={n}" for t, n in counts.items()))
+
+
+main = main_for(RecorderNode, own_signals=True)

@@ -1,0 +1,105 @@
+"""report.json, report.md and the PNG plots of a run, written next to its recording."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from arm_bringup.analysis import ERROR_NAMES, POSITION_ERRORS, Flex2Recording
+
+
+def error_table(report: dict) -> str:
+    rows = ["| error | ours | published | relative difference |", "|---|---|---|---|"]
+    pub = report.get("published") or {}
+    for name in ERROR_NAMES:
+        ours = report["errors"][name]["signed"]
+        if name in pub:
+            p = pub[name]
+            rows.append(f"| {name} | {ours:.6g} | {p['published']:.6g} | {100 * p['relative_difference']:+.2f} % |")
+        else:
+            rows.append(f"| {name} | {ours:.6g} | – | – |")
+    return "\n".join(rows)
+
+
+def markdown(report: dict) -> str:
+    s = report["settings"]
+    lines = [
+        f"# {report['scenario']}: {report['controller']}",
+        "",
+        f"variant `{s.get('variant')}`, command `{s.get('command')}`, gains `{s.get('gains')}`, "
+        f"Ts = {s.get('Ts')} s, duration {s.get('duration')} s, m2 = {s.get('m2')}, L2 = {s.get('L2')}",
+        "",
+        f"Largest signed error over t ∈ [{report['window'][0]:g}, {report['window'][1]:g}] s, "
+        f"e = {report['error_definition']} (the reading the published tables need, docs/flex2-model.md). "
+        "Velocity errors (e2, e4, e6, e8) sit at the 1e-6 level of the slowest pole and compare by order of "
+        "magnitude only.",
+        "",
+        error_table(report),
+        "",
+        f"Motor currents: peak |U| = {report['currents']['peak_abs_A'][0]:.4g} / "
+        f"{report['currents']['peak_abs_A'][1]:.4g} A, at the end {report['currents']['steady_A'][0]:.4g} / "
+        f"{report['currents']['steady_A'][1]:.4g} A.",
+        "",
+        f"Run: {report['steps']} steps, {report['wall_s']:.2f} s wall ({report['steps_per_s']:.0f} steps/s); "
+        f"rejected {report['counts']['rejected']}, stale {report['counts']['stale']}, "
+        f"retransmits {report['counts']['retransmits']}; sim: {report['sim_message']}"
+        + (f"; recording TRUNCATED ({report['truncation_reason']})" if report["truncated"] else ""),
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def plots(rec: Flex2Recording, report: dict, out_dir: Path) -> list[Path]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    e, t = rec.errors, rec.t
+    out = []
+    specs = [("errors_position.png", "(a) position errors [rad]", [0, 2, 4, 6], None),
+             ("errors_velocity.png", "(b) velocity errors [rad/s]", [1, 3, 5, 7], None),
+             ("errors_steady.png", "(c) steady state (window) [rad]", [0, 2, 4, 6], tuple(report["window"]))]
+    for fname, title, cols, window in specs:
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        mask = np.ones_like(t, dtype=bool) if window is None else (t >= window[0]) & (t <= window[1])
+        for c in cols:
+            ax.plot(t[mask], e[mask, c], label=ERROR_NAMES[c])
+        ax.set_xlabel("t [s]")
+        ax.set_title(f"{report['scenario']} {report['controller']}: {title}")
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(out_dir / fname, dpi=90)
+        plt.close(fig)
+        out.append(out_dir / fname)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for k, name in enumerate(("θ1", "θ2", "θM1", "θM2")):
+        a1.plot(t, rec.x[:, 2 * k], label=name)
+    a1.set_ylabel("angle [rad]")
+    a1.legend()
+    a1.grid(True, alpha=0.3)
+    k_t = float(report["settings"].get("k_t", 0.8))
+    for m in range(2):
+        a2.plot(t, rec.motor_torque[:, m] / k_t, label=f"U{m + 1}")
+    a2.set_yscale("symlog", linthresh=10)
+    a2.set_ylabel("current [A]")
+    a2.set_xlabel("t [s]")
+    a2.legend()
+    a2.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out_dir / "angles_currents.png", dpi=90)
+    plt.close(fig)
+    out.append(out_dir / "angles_currents.png")
+    return out
+
+
+def write(rec: Flex2Recording, report: dict, out_dir: Path, with_plots: bool = True) -> list[Path]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "report.json").write_text(json.dumps(report, indent=2, default=float))
+    (out_dir / "report.md").write_text(markdown(report))
+    files = [out_dir / "report.json", out_dir / "report.md"]
+    if with_plots:
+        files += plots(rec, report, out_dir)
+    return files
+
+
+__all__ = ["write", "markdown", "error_table", "plots", "POSITION_ERRORS"]

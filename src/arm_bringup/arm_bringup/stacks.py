@@ -1,0 +1,69 @@
+"""Which nodes a scenario starts and the parameters each gets: scenario settings → node parameters.
+
+The schemas of the nodes (imported here, no ROS needed) validate every parameter before any process
+starts, so a bad setting stops the launch with the parameter's name and allowed range and starts nothing.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from arm_common.parameters import ParameterError, validate
+from arm_control.parameters import FEEDFORWARD_PARAMETERS, LQR_PID_PARAMETERS, REFERENCE_PARAMETERS
+from arm_motor_drive.parameters import DRIVER_PARAMETERS
+from arm_sim.parameters import SIM_PARAMETERS
+
+CONTROLLERS = ("pd", "pd_ff", "pid_ff")
+FLEX2_SCHEMAS = (REFERENCE_PARAMETERS, LQR_PID_PARAMETERS, FEEDFORWARD_PARAMETERS, DRIVER_PARAMETERS,
+                 SIM_PARAMETERS)
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    package: str
+    executable: str
+    name: str
+    params: dict
+    schema: tuple = ()
+
+
+def _pick(schema, settings: dict) -> dict:
+    names = {p.name for p in schema}
+    return {k: v for k, v in settings.items() if k in names}
+
+
+def flex2_nodes(settings: dict) -> list[NodeSpec]:
+    s = dict(settings)
+    controller = s.pop("controller")
+    if controller not in CONTROLLERS:
+        raise ParameterError("controller", controller, "one of " + ", ".join(map(repr, CONTROLLERS)))
+    with_ff = controller in ("pd_ff", "pid_ff")
+    s["integral"] = controller == "pid_ff"
+    nodes = [
+        NodeSpec("arm_control", "reference", "reference", _pick(REFERENCE_PARAMETERS, s), REFERENCE_PARAMETERS),
+        NodeSpec("arm_control", "lqr_pid", "lqr_pid", _pick(LQR_PID_PARAMETERS, s), LQR_PID_PARAMETERS),
+    ]
+    if with_ff:
+        nodes.append(NodeSpec("arm_control", "feedforward", "feedforward", _pick(FEEDFORWARD_PARAMETERS, s),
+                              FEEDFORWARD_PARAMETERS))
+    driver = _pick(DRIVER_PARAMETERS, s)
+    driver["use_feedforward"] = with_ff
+    nodes.append(NodeSpec("arm_motor_drive", "current_driver", "current_driver", driver, DRIVER_PARAMETERS))
+    sim = _pick(SIM_PARAMETERS, s)
+    sim["wait_for_nodes"] = ",".join([n.name for n in nodes] + ["recorder"])
+    nodes.append(NodeSpec("arm_sim", "sim", "sim", sim, SIM_PARAMETERS))
+    known = {p.name for schema in FLEX2_SCHEMAS for p in schema} | {"controller"}
+    unused = sorted(set(settings) - known)
+    if unused:
+        raise ParameterError(unused[0], settings[unused[0]], "a setting some node of the flex2 stack uses")
+    return nodes
+
+
+STACKS = {"flex2": flex2_nodes}
+
+
+def resolve(system: str, settings: dict) -> list[NodeSpec]:
+    """The nodes of a run with validated parameters (ParameterError names the first bad one)."""
+    if system not in STACKS:
+        raise ValueError(f"unknown system {system!r}; known: {', '.join(STACKS)}")
+    nodes = STACKS[system](settings)
+    return [NodeSpec(n.package, n.executable, n.name, validate(n.schema, n.params), n.schema) for n in nodes]

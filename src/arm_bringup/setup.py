@@ -1,0 +1,26 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "arm_bringup"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+        (f"share/{PACKAGE}/scenarios", glob("scenarios/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    description="Scenarios, the process launcher, the MCAP recorder, the analysis and the arm command.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "recorder = arm_bringup.recorder_node:main",
+            "arm = arm_bringup.cli:main"
+        ],
+    },
+)

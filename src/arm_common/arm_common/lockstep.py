@@ -1,0 +1,49 @@
+"""Pairing the inputs of one lockstep step by their stamp, and answering duplicates from a cache.
+
+Every node of a step waits for a set of inputs carrying the same stamp (e.g. the state and the reference
+of t_k). `StampJoin` collects them; when the set is complete it hands it over once. An input whose stamp
+was already answered is a duplicate (the simulator re-sent a state): the node re-publishes its cached
+answer instead of computing again, so integral states never advance twice. An input older than the
+newest answered stamp is stale and is counted, never applied.
+"""
+from __future__ import annotations
+
+from collections import OrderedDict
+from typing import Any
+
+from arm_common.parameters import Counters
+
+PENDING_LIMIT = 64
+
+
+class StampJoin:
+    def __init__(self, required: tuple[str, ...]):
+        self.required = tuple(required)
+        self.pending: OrderedDict[int, dict[str, Any]] = OrderedDict()
+        self.last_answered: int | None = None
+        self.answer: Any = None
+        self.counters = Counters()
+
+    def add(self, name: str, stamp: int, value: Any) -> tuple[str, Any]:
+        """('complete', inputs) | ('duplicate', cached answer) | ('stale', None) | ('waiting', None)."""
+        if self.last_answered is not None:
+            if stamp == self.last_answered:
+                self.counters.add(f"duplicate_{name}")
+                return "duplicate", self.answer
+            if stamp < self.last_answered:
+                self.counters.add(f"stale_{name}")
+                return "stale", None
+        inputs = self.pending.setdefault(stamp, {})
+        inputs[name] = value
+        while len(self.pending) > PENDING_LIMIT:
+            self.pending.popitem(last=False)
+            self.counters.add("dropped_incomplete")
+        if all(r in inputs for r in self.required):
+            del self.pending[stamp]
+            for older in [s for s in self.pending if s < stamp]:
+                del self.pending[older]
+            return "complete", inputs
+        return "waiting", None
+
+    def answered(self, stamp: int, answer: Any) -> None:
+        self.last_answered, self.answer = stamp, answer

@@ -1,0 +1,127 @@
+"""The rclpy side every node shares: validated parameters, QoS, stamps, and the executor loop.
+
+rclpy 7.1.6's EventsExecutor is twice as fast as the SingleThreadedExecutor here, but its `spin()` and
+`spin_once()` without a timeout never run a callback and leave the process deaf to SIGINT/SIGTERM
+(ROS_NOTES.md): every node therefore spins with `spin_once(timeout_sec=...)` in `run_node`.
+"""
+from __future__ import annotations
+
+import sys
+from typing import Callable, Iterable
+
+import rclpy
+import rclpy.experimental
+import rclpy.signals
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from arm_common.parameters import Param, ParameterError, validate
+
+# Every data topic of a run: reliable, so lockstep never loses a step; transient-local with a deep history,
+# so a recorder or controller that matches a publisher a moment late still receives the first messages.
+RUN_QOS_DEPTH = 1000
+RUN_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                     history=HistoryPolicy.KEEP_LAST, depth=RUN_QOS_DEPTH)
+EXIT_BAD_PARAMETER = 2
+SPIN_TIMEOUT_S = 0.05
+
+_TYPE_OF = {"float": Parameter.Type.DOUBLE, "int": Parameter.Type.INTEGER, "bool": Parameter.Type.BOOL,
+            "str": Parameter.Type.STRING, "float_array": Parameter.Type.DOUBLE_ARRAY,
+            "str_array": Parameter.Type.STRING_ARRAY}
+
+
+class NodeStartError(RuntimeError):
+    """A node cannot start with the parameters it was given (exit code 2)."""
+
+
+def _plain(value):
+    return list(value) if not isinstance(value, (str, bytes, bool, int, float)) and value is not None else value
+
+
+def declare_parameters(node: Node, schema: Iterable[Param]) -> dict:
+    """Declare the schema on `node`, validate the overrides (params file / --ros-args -p) against it.
+
+    Returns the validated values. Raises NodeStartError naming the parameter, its value and the allowed
+    range; `run_node` turns that into exit code 2.
+    """
+    schema = tuple(schema)
+    overrides = {name: _plain(p.value) for name, p in node._parameter_overrides.items()
+                 if name != "use_sim_time"}
+    try:
+        values = validate(schema, overrides)
+    except ParameterError as err:
+        raise NodeStartError(f"{node.get_name()}: {err}") from err
+    for p in schema:
+        node.declare_parameter(p.name, values[p.name], ignore_override=True)
+        assert node.get_parameter(p.name).type_ == _TYPE_OF[p.type] or p.type.endswith("array")
+    return values
+
+
+def stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def set_stamp(header, t_ns: int) -> None:
+    header.stamp.sec, header.stamp.nanosec = divmod(int(t_ns), 1_000_000_000)
+
+
+class LockstepNode(Node):
+    """A node that may finish by itself (`self.done = True`) and keeps an exit code."""
+
+    def __init__(self, name: str):
+        super().__init__(name, automatically_declare_parameters_from_overrides=False)
+        self.done = False
+        self.exit_code = 0
+
+    def close(self, ack_timeout_s: float = 3.0) -> None:
+        """Before the process exits, let subscribers (the recorder above all) acknowledge what was sent."""
+        if not rclpy.ok():
+            return
+        for pub in self.publishers:
+            pub.wait_for_all_acked(Duration(seconds=ack_timeout_s))
+
+
+def run_node(factory: Callable[[], LockstepNode], args=None, own_signals: bool = False) -> int:
+    """Create the node, spin it until it is done or interrupted, and return the process exit code.
+
+    `own_signals`: the node installs its own SIGINT/SIGTERM handlers (the recorder drains and closes its
+    file instead of letting rclpy tear the context down under it).
+    """
+    try:
+        if own_signals:
+            rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        else:
+            rclpy.init(args=args)
+    except Exception as err:  # a malformed --params-file fails here
+        print(f"error: cannot start: {err}", file=sys.stderr)
+        return EXIT_BAD_PARAMETER
+    executor = rclpy.experimental.EventsExecutor()
+    node = None
+    try:
+        node = factory()
+        executor.add_node(node)
+        while rclpy.ok() and not node.done:
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        return node.exit_code
+    except NodeStartError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return EXIT_BAD_PARAMETER
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 130
+    finally:
+        if node is not None:
+            node.close()
+            executor.remove_node(node)
+            node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown()
+
+
+def main_for(factory: Callable[[], LockstepNode], own_signals: bool = False) -> Callable[[], None]:
+    """A console-script entry point for `factory`."""
+    def main(args=None):
+        sys.exit(run_node(factory, args, own_signals))
+    return main

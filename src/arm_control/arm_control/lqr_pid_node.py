@@ -1,0 +1,67 @@
+"""`lqr_pid`: answers each /joint_states with the feedback of the same stamp on /arm/current/feedback.
+
+zoh: the PD (+ integral) current to hold over the step; policy: the law (gain, reference and its rate,
+held integral current) for the drive to execute over the step. The gain is designed at start
+(`flex2_gains.design`) and logged; the recorder stores it with the run's parameters.
+"""
+from __future__ import annotations
+
+import json
+
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from trajectory_msgs.msg import JointTrajectory
+
+from arm_common import messages
+from arm_common.lockstep import StampJoin
+from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for, stamp_ns
+from arm_control import flex2_gains
+from arm_control.lqr_pid import LqrPid
+from arm_control.parameters import LQR_PID_PARAMETERS
+from arm_sim.flex2_model import JOINT_NAMES, MOTOR_NAMES, Flex2Params
+
+
+class LqrPidNode(LockstepNode):
+    def __init__(self):
+        super().__init__("lqr_pid")
+        c = self.cfg = declare_parameters(self, LQR_PID_PARAMETERS)
+        design = flex2_gains.design(Flex2Params.from_config(c), c["gains"], c["Ts"])
+        K = design["K"]
+        Ki = flex2_gains.integral_gain(K) if c["integral"] else None
+        self.law = LqrPid(K, Ki, c["current_limit"])
+        self.join = StampJoin(("state", "reference"))
+        self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
+        # The design travels with the run: latched, so the recorder stores it whenever it joins.
+        self.design_pub = self.create_publisher(String, "/arm/controller_design", RUN_QOS)
+        record = {k: v for k, v in design.items() if k != "K"}
+        record.update(K=K.tolist(), Ki=None if Ki is None else Ki.tolist(), command=c["command"])
+        self.design_pub.publish(String(data=json.dumps(record)))
+        self.get_logger().info(f"gains={c['gains']} K[0,0]={K[0, 0]:.6g} integral={c['integral']}")
+        self.create_subscription(JointState, "/joint_states", self.on_state, RUN_QOS)
+        self.create_subscription(JointTrajectory, "/arm/reference", self.on_reference, RUN_QOS)
+
+    def on_state(self, msg):
+        self.offer("state", msg)
+
+    def on_reference(self, msg):
+        self.offer("reference", msg)
+
+    def offer(self, name, msg):
+        stamp = stamp_ns(msg)
+        status, value = self.join.add(name, stamp, msg)
+        if status == "duplicate" and name == "state":
+            self.pub.publish(value)
+        if status != "complete":
+            return
+        x = messages.state_vector(value["state"], JOINT_NAMES)
+        x_ref, rate = messages.reference_vectors(value["reference"], JOINT_NAMES)
+        if self.cfg["command"] == "policy":
+            out = messages.law_message(stamp, JOINT_NAMES, MOTOR_NAMES, self.law.law(x_ref, rate))
+        else:
+            out = messages.joint_state(stamp, MOTOR_NAMES, effort=self.law.current(x, x_ref))
+        self.law.integrate(x, x_ref, self.cfg["Ts"])
+        self.join.answered(stamp, out)
+        self.pub.publish(out)
+
+
+main = main_for(LqrPidNode)

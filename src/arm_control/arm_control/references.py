@@ -1,0 +1,26 @@
+"""Reference trajectories of flex2 (section 3): the state x̃(t) and its rate dx̃/dt.
+
+- ``point`` (3.1): x̃1 = x̃5 = π/3, x̃3 = x̃7 = π/2, velocities 0.
+- ``rotating`` (3.2–3.5, the non-ideal excitation): x̃1 = x̃5 = π/3, x̃3 = x̃7 = sin t + t,
+  x̃4 = x̃8 = cos t + 1. Link 2 spins: the angle grows without bound and is never wrapped.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+REFERENCES = ("point", "rotating")
+
+
+def reference(kind: str, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """(x̃(t), dx̃/dt(t)) in the 8-state order of flex2."""
+    a1 = math.pi / 3
+    if kind == "point":
+        b = math.pi / 2
+        return np.array([a1, 0.0, b, 0.0, a1, 0.0, b, 0.0]), np.zeros(8)
+    if kind == "rotating":
+        q, v, a = math.sin(t) + t, math.cos(t) + 1.0, -math.sin(t)
+        return (np.array([a1, 0.0, q, v, a1, 0.0, q, v]),
+                np.array([0.0, 0.0, v, a, 0.0, 0.0, v, a]))
+    raise ValueError(f"reference must be one of {REFERENCES}, got {kind!r}")

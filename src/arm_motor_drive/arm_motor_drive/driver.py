@@ -1,0 +1,96 @@
+"""The current driver's law: compose the active commands of a step, reject bad ones, limit the result.
+
+zoh:    U = sat(U_fb + U_ff)                      one current per motor, held over the step
+policy: law = (U_fb,held + U_ff, K, x̃, dx̃/dt)     executed over the step by the drive (the simulator)
+
+A command is rejected when any value is NaN/inf or its magnitude exceeds `reject_above` (a sanity bound,
+far beyond any current limit: a corrupt command, not a large one). A rejected command never reaches the
+plant: the driver sends its safe command instead (`hold`: the last accepted one; `zero`), counts the
+rejection and says so on /diagnostics. Saturation (`current_limit`) and the slew limit (`slew_rate`, zoh
+only) are applied to accepted commands and counted as well.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from arm_common.motor_law import MotorLaw
+from arm_common.parameters import Counters
+
+ON_REJECT = ("hold", "zero")
+
+
+@dataclass
+class DriverConfig:
+    n_motors: int = 2
+    current_limit: float = math.inf    # A
+    slew_rate: float = math.inf        # A/s (zoh)
+    reject_above: float = 1e9          # A
+    on_reject: str = "hold"
+
+
+@dataclass
+class CurrentDriver:
+    config: DriverConfig
+    counters: Counters = field(default_factory=Counters)
+    _last: MotorLaw | None = None
+    last_reject_reason: str = ""
+
+    def _bad(self, name: str, values) -> str:
+        arr = np.asarray(values, dtype=float)
+        if not np.all(np.isfinite(arr)):
+            return f"{name} has a non-finite value {arr.tolist()}"
+        if np.max(np.abs(arr), initial=0.0) > self.config.reject_above:
+            return f"{name} magnitude {np.max(np.abs(arr)):.4g} exceeds reject_above={self.config.reject_above:g}"
+        return ""
+
+    def safe_law(self) -> MotorLaw:
+        if self.config.on_reject == "hold" and self._last is not None:
+            return self._last
+        return MotorLaw(current=np.zeros(self.config.n_motors), current_limit=self.config.current_limit)
+
+    def _reject(self, reason: str) -> MotorLaw:
+        self.counters.add("rejected")
+        self.last_reject_reason = reason
+        return self.safe_law()
+
+    def compose(self, feedback: MotorLaw | None, feedforward: np.ndarray | None, dt: float) -> MotorLaw:
+        """The law to send to the plant for this step from the active inputs (None: input not active)."""
+        parts = {"feedback.current": None if feedback is None else feedback.current,
+                 "feedforward.current": feedforward}
+        if feedback is not None and feedback.gain is not None:
+            parts.update({"feedback.gain": feedback.gain, "feedback.reference": feedback.reference,
+                          "feedback.reference_rate": feedback.reference_rate})
+        for name, values in parts.items():
+            reason = "" if values is None else self._bad(name, values)
+            if reason:
+                return self._reject(reason)
+        current = np.zeros(self.config.n_motors)
+        if feedback is not None:
+            current = current + feedback.current
+        if feedforward is not None:
+            current = current + np.asarray(feedforward, dtype=float)
+        limit = self.config.current_limit
+        if feedback is not None and feedback.gain is not None:
+            law = MotorLaw(current=current, gain=feedback.gain, reference=feedback.reference,
+                           reference_rate=feedback.reference_rate, current_limit=limit)
+        else:
+            law = MotorLaw(current=self._limit(current, dt), current_limit=limit)
+        self._last = law
+        return law
+
+    def _limit(self, current: np.ndarray, dt: float) -> np.ndarray:
+        if math.isfinite(self.config.slew_rate) and self._last is not None and self._last.gain is None:
+            step = self.config.slew_rate * dt
+            slewed = np.clip(current, self._last.current - step, self._last.current + step)
+            if np.any(slewed != current):
+                self.counters.add("slew_limited")
+            current = slewed
+        if math.isfinite(self.config.current_limit):
+            limited = np.clip(current, -self.config.current_limit, self.config.current_limit)
+            if np.any(limited != current):
+                self.counters.add("saturated")
+            current = limited
+        return current

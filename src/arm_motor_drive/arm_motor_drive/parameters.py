@@ -1,0 +1,19 @@
+"""The current driver's parameter schema."""
+from arm_common.parameters import Param
+
+DRIVER_PARAMETERS = (
+    Param("command", "str", "policy", "zoh: send a current per step; policy: send the law over the step",
+          choices=("zoh", "policy")),
+    Param("use_feedforward", "bool", True, "wait for /arm/current/feedforward as well as the feedback"),
+    Param("Ts", "float", 1e-3, "control period (for the slew limit)", "s", min=1e-7, max=0.1),
+    Param("current_limit", "float", float("inf"), "largest |current| delivered to a motor", "A",
+          min=0.0, allow_inf=True),
+    Param("slew_rate", "float", float("inf"), "largest current change per second (zoh)", "A/s",
+          min=0.0, allow_inf=True),
+    Param("reject_above", "float", 1e9, "a command larger than this is corrupt: rejected", "A",
+          min=0.0, allow_inf=True),
+    Param("on_reject", "str", "hold", "what a rejected step gets: the last good command, or zero",
+          choices=("hold", "zero")),
+    Param("diagnostics_every", "int", 1000, "publish /diagnostics every this many steps", min=1,
+          max=10_000_000),
+)

@@ -1,0 +1,152 @@
+"""`sim`: the lockstep simulator node (a thin rclpy adapter around the plant and its stepper).
+
+One step: publish /clock and /joint_states for t_k, wait for the motor command stamped t_k (a current on
+/arm/motor_current in `zoh` mode, the law on /arm/motor_command in `policy` mode), integrate over
+[t_k, t_k+1), go on. A command with another stamp is stale: ignored and counted. No answer within
+`retransmit_s`: the state is sent again (downstream nodes answer duplicates from their cache); within
+`answer_timeout_s`: the run ends, naming the nodes that left the graph.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from arm_common import messages
+from arm_common.motor_law import MotorLaw
+from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for, stamp_ns
+from arm_sim import flex2_model
+from arm_sim.parameters import SIM_PARAMETERS
+
+EXIT_DIVERGED = 3
+EXIT_NO_ANSWER = 4
+
+
+def diagnostic(node_name: str, level: bytes, message: str, t_ns: int, values: dict) -> DiagnosticArray:
+    arr = DiagnosticArray()
+    arr.header.stamp.sec, arr.header.stamp.nanosec = divmod(int(t_ns), 1_000_000_000)
+    status = DiagnosticStatus(level=level, name=node_name, message=message, hardware_id="arm_sim")
+    status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+    arr.status = [status]
+    return arr
+
+
+class SimNode(LockstepNode):
+    def __init__(self):
+        super().__init__("sim")
+        self.cfg = declare_parameters(self, SIM_PARAMETERS)
+        c = self.cfg
+        params = flex2_model.Flex2Params.from_config(c)
+        self.plant = flex2_model.Flex2Plant(params, c["Ts"], c["substeps"])
+        self.ts_ns = int(round(c["Ts"] * 1e9))
+        self.n_steps = int(round(c["duration"] / c["Ts"]))
+        self.k = 0
+        self.x = self.plant.initial_state()
+        self.counts = {"stale": 0, "retransmits": 0}
+        self.clock_pub = self.create_publisher(Clock, "/clock", RUN_QOS)
+        self.state_pub = self.create_publisher(JointState, "/joint_states", RUN_QOS)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RUN_QOS)
+        topic = "/arm/motor_command" if c["command"] == "policy" else "/arm/motor_current"
+        self.command_topic = topic
+        self.create_subscription(JointState, topic, self.on_command, RUN_QOS)
+        self.wait_for = [n for n in c["wait_for_nodes"].split(",") if n]
+        self.started = False
+        self.t_start = time.monotonic()
+        self.last_progress = time.monotonic()
+        self.wall_start = None
+        self.last_report = time.monotonic()
+        self.poll = self.create_timer(0.02, self.on_poll)
+
+    # -- lockstep -------------------------------------------------------------------------------------
+    def t_ns(self, k: int) -> int:
+        return k * self.ts_ns
+
+    def publish_state(self, current=np.zeros(2)):
+        t = self.t_ns(self.k)
+        clock = Clock()
+        clock.clock.sec, clock.clock.nanosec = divmod(t, 1_000_000_000)
+        self.clock_pub.publish(clock)
+        self.state_pub.publish(messages.state_message(
+            t, self.plant.joint_names, self.x, self.plant.efforts(self.x, current)))
+
+    def ready(self) -> bool:
+        names = set(self.get_node_names())
+        if any(n not in names for n in self.wait_for):
+            return False
+        if self.wait_for and self.count_publishers(self.command_topic) < 1:
+            return False
+        return not self.wait_for or self.state_pub.get_subscription_count() >= 1
+
+    def on_poll(self):
+        now = time.monotonic()
+        if not self.started:
+            if self.ready():
+                self.started = True
+                self.wall_start = self.last_progress = now
+                self.publish_state()
+            elif now - self.t_start > self.cfg["start_timeout_s"]:
+                missing = sorted(set(self.wait_for) - set(self.get_node_names()))
+                self.finish(EXIT_NO_ANSWER, f"nodes never came up: {', '.join(missing)}")
+            return
+        if now - self.last_report > 0.5:
+            self.last_report = now
+            print(f"progress {self.k}/{self.n_steps}", flush=True)
+        idle = now - self.last_progress
+        if idle > self.cfg["answer_timeout_s"]:
+            gone = sorted(set(self.wait_for) - set(self.get_node_names()))
+            who = f"nodes gone: {', '.join(gone)}" if gone else "every node is still in the graph"
+            self.finish(EXIT_NO_ANSWER, f"no command on {self.command_topic} for t={self.k * self.cfg['Ts']:.6f} s "
+                                        f"within {self.cfg['answer_timeout_s']} s ({who})")
+        elif idle > self.cfg["retransmit_s"] * (1 + self.counts.get("_retries_this_step", 0)):
+            self.counts["retransmits"] += 1
+            self.counts["_retries_this_step"] = self.counts.get("_retries_this_step", 0) + 1
+            self.publish_state()
+
+    def on_command(self, msg: JointState):
+        if not self.started or self.done or stamp_ns(msg) != self.t_ns(self.k):
+            self.counts["stale"] += 1
+            return
+        try:
+            if self.cfg["command"] == "policy":
+                law = messages.law_from_message(msg, self.plant.joint_names, self.plant.motor_names)
+            else:
+                law = MotorLaw(current=messages.currents(msg, self.plant.motor_names))
+        except (KeyError, IndexError) as err:
+            self.counts["stale"] += 1
+            self.get_logger().error(f"malformed command ignored: missing {err}")
+            return
+        if not np.all(np.isfinite(law.current)):
+            # The driver never sends these; a command that is not finite must still not reach the plant.
+            self.counts["rejected_non_finite"] = self.counts.get("rejected_non_finite", 0) + 1
+            return
+        applied = law.current_at(self.x, 0.0)
+        self.x = self.plant.step(self.x, law)
+        self.k += 1
+        self.last_progress = time.monotonic()
+        self.counts["_retries_this_step"] = 0
+        if not np.all(np.isfinite(self.x)) or np.max(np.abs(self.x)) > self.cfg["divergence_limit"]:
+            self.publish_state(applied)
+            self.finish(EXIT_DIVERGED, f"diverged at t={self.k * self.cfg['Ts']:.6f} s "
+                                       f"(|x| > {self.cfg['divergence_limit']:g} or not finite)")
+            return
+        self.publish_state(applied)
+        if self.k >= self.n_steps:
+            self.finish(0, "run complete")
+
+    def finish(self, code: int, message: str):
+        wall = 0.0 if self.wall_start is None else time.monotonic() - self.wall_start
+        level = DiagnosticStatus.OK if code == 0 else DiagnosticStatus.ERROR
+        values = {"steps": self.k, "final_stamp_ns": self.t_ns(self.k), "wall_s": f"{wall:.3f}",
+                  "steps_per_s": f"{self.k / wall:.1f}" if wall > 0 else "0", "exit_code": code,
+                  **{k: v for k, v in self.counts.items() if not k.startswith("_")},
+                  "jacobian_updates": self.plant.stepper.jacobian_updates}
+        self.diag_pub.publish(diagnostic("sim", level, message, self.t_ns(self.k), values))
+        (self.get_logger().info if code == 0 else self.get_logger().error)(
+            f"{message}; " + ", ".join(f"{k}={v}" for k, v in values.items()))
+        self.exit_code = code
+        self.done = True
+
+main = main_for(SimNode)

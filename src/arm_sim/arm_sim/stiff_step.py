@@ -1,0 +1,86 @@
+"""Exponential integration of a stiff plant together with the law it is driven by, over one control step.
+
+The closed loop over a step is ż = F(z, τ) = f(z, U(z, τ)), with U the step's `MotorLaw`. We freeze its
+Jacobian W = ∂F/∂z at the step's start and take `substeps` exponential-Euler sub-steps of length h:
+
+    z_{j+1} = z_j + h φ1(hW) F(z_j, τ_j) + h² φ2(hW) ∂F/∂τ
+
+φ1(A) = A⁻¹(e^A − I), φ2(A) = A⁻²(e^A − I − A). The step is exact for a linear plant with a law linear in
+time, whatever the stiffness (the flex2 motor mode sits near −2.5·10⁶ s⁻¹ and the published closed loop near
+−2.8·10⁶ s⁻¹), and the nonlinear residual is re-evaluated at every sub-step. φ1 and φ2 come from one matrix
+exponential of a block matrix and are reused while the Jacobian's operating point stays close (a cache keyed
+on the law's gain and the state's drift), since an expm costs ~20 µs and a step needs microseconds.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+from scipy.linalg import expm
+
+from arm_common.motor_law import MotorLaw
+
+Derivative = Callable[[np.ndarray, np.ndarray], np.ndarray]
+StateJacobian = Callable[[np.ndarray], np.ndarray]
+
+
+def phi_functions(hW: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """φ1(hW), φ2(hW) from expm([[hW, I, 0], [0, 0, I], [0, 0, 0]]) (its top block row)."""
+    n = hW.shape[0]
+    block = np.zeros((3 * n, 3 * n))
+    block[:n, :n] = hW
+    block[:n, n:2 * n] = np.eye(n)
+    block[n:2 * n, 2 * n:] = np.eye(n)
+    E = expm(block)
+    return E[:n, n:2 * n], E[:n, 2 * n:]
+
+
+class ExponentialStepper:
+    """Integrates plant + `MotorLaw` over a control period with frozen-Jacobian exponential Euler.
+
+    `f(x, U)` is the plant derivative, `state_jacobian(x)` its ∂f/∂x, `B` its (constant) ∂f/∂U.
+    `refresh_tolerance` is the largest state drift (∞-norm) from the Jacobian's operating point before it is
+    recomputed; 0 recomputes every step.
+    """
+
+    def __init__(self, f: Derivative, state_jacobian: StateJacobian, B: np.ndarray, period: float,
+                 substeps: int, refresh_tolerance: float = 1e-3):
+        if period <= 0 or substeps < 1:
+            raise ValueError("period must be > 0 and substeps >= 1")
+        self._f, self._state_jacobian, self._B = f, state_jacobian, B
+        self._h = period / substeps
+        self._substeps = substeps
+        self._tolerance = refresh_tolerance
+        self._cache_key: tuple | None = None
+        self._cache_point: np.ndarray | None = None
+        self._phi: tuple[np.ndarray, np.ndarray] | None = None
+        self.jacobian_updates = 0
+
+    def _phis(self, x: np.ndarray, law: MotorLaw, open_inputs: np.ndarray):
+        gain_key = (None if law.gain is None else law.gain.tobytes(), open_inputs.tobytes())
+        stale = (self._cache_key != gain_key or self._cache_point is None
+                 or np.max(np.abs(x - self._cache_point)) > self._tolerance)
+        if stale:
+            W = self._state_jacobian(x)
+            if law.gain is not None:
+                W = W - self._B @ (law.gain * ~open_inputs[:, None])
+            self._phi = phi_functions(self._h * W)
+            self._cache_key, self._cache_point = gain_key, x.copy()
+            self.jacobian_updates += 1
+        return self._phi
+
+    def step(self, x: np.ndarray, law: MotorLaw) -> np.ndarray:
+        h = self._h
+        open_inputs = law.saturated(x, 0.0) if np.isfinite(law.current_limit) else np.zeros(
+            self._B.shape[1], dtype=bool)
+        phi1, phi2 = self._phis(x, law, open_inputs)
+        if law.gain is not None:
+            dF_dtau = self._B @ ((law.gain * ~open_inputs[:, None]) @ law.reference_rate)
+            drift = h * h * (phi2 @ dF_dtau)
+        else:
+            drift = 0.0
+        z = np.array(x, dtype=float)
+        for j in range(self._substeps):
+            F = self._f(z, law.current_at(z, j * h))
+            z = z + h * (phi1 @ F) + drift
+        return z
