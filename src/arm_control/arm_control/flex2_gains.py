@@ -81,6 +81,11 @@ def orient_gain(K: np.ndarray, A: np.ndarray, B: np.ndarray) -> np.ndarray:
     raise ValueError("neither K nor −K stabilises the linearisation at the operating point")
 
 
+def operating_linearisation(params: fm.Flex2Params, state: np.ndarray = POINT_OPERATING_STATE):
+    """(A, B) of the variant at the operating state: what gains are designed and oriented on."""
+    return fm.jacobian(params, state), fm.input_matrix(params)
+
+
 def design(params: fm.Flex2Params, gains: str, Ts: float = 1e-3, Q=None, R=None,
            operating_state: np.ndarray = POINT_OPERATING_STATE) -> dict:
     """The feedback gain of a run and how it was obtained (recorded with every run).
@@ -88,7 +93,7 @@ def design(params: fm.Flex2Params, gains: str, Ts: float = 1e-3, Q=None, R=None,
     gains: ``published`` (chapter 3's K, oriented to the variant), ``lqr`` (continuous LQR on the variant's
     linearisation at the operating state), ``dlqr`` (discrete LQR on its zero-order-hold model at Ts).
     """
-    A, B = fm.jacobian(params, operating_state), fm.input_matrix(params)
+    A, B = operating_linearisation(params, operating_state)
     if gains == "published":
         K = orient_gain(PUBLISHED_K, A, B)
         Q = R = None
@@ -107,9 +112,26 @@ def design(params: fm.Flex2Params, gains: str, Ts: float = 1e-3, Q=None, R=None,
             "operating_state": operating_state.tolist()}
 
 
-def integral_gain(K: np.ndarray) -> np.ndarray:
-    """The published K_i, with the sign that matches the orientation of K (flipped with it)."""
-    return PUBLISHED_KI * float(np.sign(K[0, 0] / PUBLISHED_K[0, 0]))
+def integral_gain(K: np.ndarray, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """The published K_i, oriented like `orient_gain`: ±K_i, whichever leaves the augmented loop
+    ẋ = Ax + B(Ke + K_i z), ż = (e1, e3, e5, e7) without unstable poles.
+
+    rank K_i = 2 for four integrated errors, so two integrator poles sit at 0 whatever the sign: only
+    K_i·z is driven to rest, not each error (docs/flex2-model.md). For the published variant the stable
+    orientation is −K_i (u = K e − K_i ∫e); the sign the text prints destabilises it (poles at +2.2, +3.2).
+    """
+    n = A.shape[0]
+    C = np.zeros((len(INTEGRATED_STATES), n))
+    C[range(len(INTEGRATED_STATES)), INTEGRATED_STATES] = 1.0
+    best = None
+    for candidate in (-PUBLISHED_KI, PUBLISHED_KI):
+        aug = np.block([[A - B @ K, B @ candidate], [-C, np.zeros((len(INTEGRATED_STATES),) * 2)]])
+        worst = np.linalg.eigvals(aug).real.max()
+        if best is None or worst < best[0]:
+            best = (worst, candidate)
+    if best[0] > 1e-6:
+        raise ValueError(f"neither sign of the published K_i keeps the loop stable (max Re λ = {best[0]:.3g})")
+    return best[1]
 
 
 # A sampled design for `zoh` at practical periods: weights chosen so the currents stay physical

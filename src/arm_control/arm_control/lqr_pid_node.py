@@ -27,7 +27,8 @@ class LqrPidNode(LockstepNode):
         c = self.cfg = declare_parameters(self, LQR_PID_PARAMETERS)
         design = flex2_gains.design(Flex2Params.from_config(c), c["gains"], c["Ts"])
         K = design["K"]
-        Ki = flex2_gains.integral_gain(K) if c["integral"] else None
+        params = Flex2Params.from_config(c)
+        Ki = flex2_gains.integral_gain(K, *flex2_gains.operating_linearisation(params)) if c["integral"] else None
         self.law = LqrPid(K, Ki, c["current_limit"])
         self.join = StampJoin(("state", "reference"))
         self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)

@@ -484,12 +484,15 @@ class OptimiserSettings:
 
     maxiter: DE generations; popsize: scipy's multiplier of the number of variables, None for about
     DEFAULT_POPULATION members whatever the dimension (one batched rollout per generation costs ~0.4-0.9 s for
-    20-150 members); tol: DE's relative convergence tolerance; polish_maxiter: SLSQP iterations. The defaults took
-    20-35 s per optimised case on the 2-core development machine (numbers in the module's report).
+    20-150 members); strategy: DE strategy; tol: DE's relative convergence tolerance; polish_maxiter: SLSQP
+    iterations. "rand1bin" rather than scipy's greedy "best1bin": the local cases' landscape is rugged and its
+    best valley (α_1A within ~0.5° of the reachable bound −24.295°) is narrow; with 60 members best1bin often
+    settled in another basin (case 1h: E ≈ 45 against ≈ 37-38), rand1bin found the valley for every seed tried.
     """
 
     maxiter: int = 40
     popsize: Optional[int] = None
+    strategy: str = "rand1bin"
     seed: int = 0
     tol: float = 1e-3
     polish: bool = True
@@ -557,7 +560,8 @@ def _minimise(batched_cost, bounds, settings: OptimiserSettings, case_name: str,
         report("de", generation["n"], intermediate_result.x, intermediate_result.fun)
 
     de = differential_evolution(cost_columns, bounds, maxiter=settings.maxiter,
-                                popsize=settings.popsize_for(len(bounds)), tol=settings.tol, rng=np.random.default_rng(settings.seed), polish=False,
+                                popsize=settings.popsize_for(len(bounds)), strategy=settings.strategy,
+                                tol=settings.tol, rng=np.random.default_rng(settings.seed), polish=False,
                                 vectorized=True, updating="deferred", callback=on_generation)
     best_x, best_cost = np.asarray(de.x, dtype=float), float(de.fun)
     if settings.polish and best_cost < INFEASIBLE_COST:

@@ -339,9 +339,10 @@ class RrrPlant:
 
     ``step`` holds τ constant over dt and integrates ẋ = (q̇, M⁻¹(τ − c − g − B q̇)) with classical RK4 on
     n = ceil(dt / max_substep) equal sub-steps (default max_substep = 0.25 ms, i.e. 4 sub-steps per 1 ms). The
-    rigid dynamics have no stiffness (no springs), so this is accurate to ~1e-10 per step at these rates; the
-    energy test in tests/core/test_rrr_model.py bounds the drift. ``friction`` is an optional viscous coefficient
-    per joint (B, N m s/rad), zero by default. The model object is immutable; the state lives with the caller.
+    rigid dynamics have no springs, so plain RK4 is enough: in free swing (τ = 0, E ≈ 21 J) the energy drifted
+    2.4e-10 J in 2 s with the default and 6e-8 J with one sub-step per ms (tests/core/test_rrr_model.py bounds
+    it at 1e-8 J over 0.5 s). ``friction`` is an optional viscous coefficient per joint (B, N m s/rad), zero by
+    default. The model object is immutable; the state lives with the caller.
     """
 
     joint_names = ("joint1", "joint2", "joint3")

@@ -9,7 +9,7 @@ Jacobian W = ∂F/∂z at the step's start and take `substeps` exponential-Euler
 time, whatever the stiffness (the flex2 motor mode sits near −2.5·10⁶ s⁻¹ and the published closed loop near
 −2.8·10⁶ s⁻¹), and the nonlinear residual is re-evaluated at every sub-step. φ1 and φ2 come from one matrix
 exponential of a block matrix and are reused while the Jacobian's operating point stays close (a cache keyed
-on the law's gain and the state's drift), since an expm costs ~20 µs and a step needs microseconds.
+on the law's gain and the state's drift, checked at every sub-step), since an expm costs ~20 µs and a step needs microseconds.
 """
 from __future__ import annotations
 
@@ -71,16 +71,17 @@ class ExponentialStepper:
 
     def step(self, x: np.ndarray, law: MotorLaw) -> np.ndarray:
         h = self._h
-        open_inputs = law.saturated(x, 0.0) if np.isfinite(law.current_limit) else np.zeros(
-            self._B.shape[1], dtype=bool)
-        phi1, phi2 = self._phis(x, law, open_inputs)
-        if law.gain is not None:
-            dF_dtau = self._B @ ((law.gain * ~open_inputs[:, None]) @ law.reference_rate)
-            drift = h * h * (phi2 @ dF_dtau)
-        else:
-            drift = 0.0
+        limited = np.isfinite(law.current_limit)
+        no_limit = np.zeros(self._B.shape[1], dtype=bool)
         z = np.array(x, dtype=float)
         for j in range(self._substeps):
-            F = self._f(z, law.current_at(z, j * h))
-            z = z + h * (phi1 @ F) + drift
+            tau = j * h
+            open_inputs = law.saturated(z, tau) if limited else no_limit
+            # The operating point is checked at every sub-step: the first milliseconds of a cheap-control
+            # transient move the state far within one control period.
+            phi1, phi2 = self._phis(z, law, open_inputs)
+            F = self._f(z, law.current_at(z, tau))
+            z = z + h * (phi1 @ F)
+            if law.gain is not None:
+                z = z + h * h * (phi2 @ (self._B @ ((law.gain * ~open_inputs[:, None]) @ law.reference_rate)))
         return z

@@ -1,0 +1,25 @@
+from arm_common.lockstep import StampJoin
+
+
+def test_completes_once_all_inputs_of_a_stamp_arrived_in_any_order():
+    j = StampJoin(("state", "reference"))
+    assert j.add("reference", 10, "r")[0] == "waiting"
+    status, inputs = j.add("state", 10, "s")
+    assert status == "complete" and inputs == {"reference": "r", "state": "s"}
+
+
+def test_duplicates_get_the_cached_answer_and_stale_inputs_are_counted():
+    j = StampJoin(("state",))
+    j.add("state", 10, "s")
+    j.answered(10, "answer-10")
+    assert j.add("state", 10, "s") == ("duplicate", "answer-10")
+    assert j.add("state", 5, "old") == ("stale", None)
+    assert j.counters["duplicate_state"] == 1 and j.counters["stale_state"] == 1
+
+
+def test_a_newer_complete_stamp_drops_older_incomplete_ones():
+    j = StampJoin(("a", "b"))
+    j.add("a", 1, 1)
+    j.add("a", 2, 2)
+    assert j.add("b", 2, 2)[0] == "complete"
+    assert 1 not in j.pending

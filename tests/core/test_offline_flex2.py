@@ -1,0 +1,16 @@
+"""The numpy twin of the stack reproduces Table 3 (pd_ff here; pd runs through the real stack in the
+integration tests; pid_ff's e5/e7 are known transcription errors, see test_published_tables)."""
+import pytest
+
+from arm_bringup.analysis import ERROR_SIGN, windowed_extremes
+from arm_bringup.offline import run_flex2
+from arm_bringup.published import TABLE3
+from arm_bringup.scenarios import load
+
+
+def test_pd_ff_reproduces_table3_position_errors():
+    settings = load("flex2-point").with_overrides({"controller": "pd_ff"}).settings
+    run = run_flex2(settings)
+    errors = windowed_extremes(run.t, ERROR_SIGN * (run.x - run.x_ref), (15.0, 20.0))
+    for name in ("e1", "e3", "e5", "e7"):
+        assert errors[name]["signed"] == pytest.approx(TABLE3["pd_ff"][name], rel=0.05)

@@ -1,0 +1,41 @@
+"""Integration tests start the real executables as separate processes over real DDS (loopback only)."""
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def pytest_collection_modifyitems(config, items):
+    if shutil.which("recorder") is None and not _installed("arm_bringup", "recorder"):
+        skip = pytest.mark.skip(reason="workspace not built/sourced: run the tests with ./arm test")
+        for item in items:
+            if "integration" in str(item.fspath):
+                item.add_marker(skip)
+
+
+def _installed(package, exe):
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        if prefix and (Path(prefix) / "lib" / package / exe).is_file():
+            return True
+    return False
+
+
+def arm(*args, timeout=600, env=None, check=True):
+    """Run the `arm` command line as a user would (a separate process)."""
+    e = dict(os.environ)
+    e.update(env or {})
+    proc = subprocess.run([sys.executable, "-m", "arm_bringup.cli", *args], capture_output=True, text=True,
+                          timeout=timeout, env=e, cwd=REPO)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"arm {' '.join(args)} exited {proc.returncode}\n{proc.stdout}\n{proc.stderr}")
+    return proc
+
+
+@pytest.fixture
+def bags(tmp_path):
+    return tmp_path

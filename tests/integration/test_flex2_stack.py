@@ -1,0 +1,136 @@
+"""flex2 through the distributed stack: 5–6 processes over DDS, recorded to MCAP, read back from the file."""
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from arm_bringup.analysis import load_recording
+from arm_bringup.offline import run_flex2
+from arm_bringup.scenarios import load
+
+from conftest import arm
+
+SHORT = ["--set", "duration=0.3", "--no-plots"]
+
+
+def settings_of(scenario, **overrides):
+    return load(scenario).with_overrides(overrides).settings
+
+
+def assert_equals_offline_twin(bag, settings):
+    rec = load_recording(bag)
+    twin = run_flex2(settings)
+    assert len(rec.t) == len(twin.t)
+    # Bit-identical: nodes move IEEE doubles through CDR and call the same core objects in the same order.
+    assert np.array_equal(rec.x, twin.x)
+    assert np.array_equal(rec.x_ref, twin.x_ref)
+    return rec
+
+
+def test_policy_run_records_a_bag_equal_to_the_numpy_twin(bags):
+    out = bags / "pdff"
+    arm("run", "flex2-point", "--set", "controller=pd_ff", *SHORT, "--out", str(out))
+    rec = assert_equals_offline_twin(out, settings_of("flex2-point", controller="pd_ff", duration=0.3))
+    report = json.loads((out / "report.json").read_text())
+    assert report["steps"] == 300 and report["controller"] == "pd_ff"
+    assert set(report["errors"]) == {f"e{i}" for i in range(1, 9)}
+    assert report["counts"]["rejected"] == 0 and report["counts"]["stale"] == 0
+    assert report["design"]["gains"] == "published"
+    assert rec.run_info["settings"]["command"] == "policy"
+    # The nodes ran as separate processes: one log per process, the recorder's included.
+    assert {p.stem for p in (out / "run" / "logs").iterdir()} == {
+        "recorder", "reference", "lqr_pid", "feedforward", "current_driver", "sim"}
+
+
+def test_bag_opens_with_rosbags_and_mcap_ros2(bags):
+    out = bags / "pd"
+    arm("run", "flex2-point", "--set", "controller=pd", *SHORT, "--out", str(out))
+    from rosbags.highlevel import AnyReader
+    with AnyReader([out]) as reader:
+        counts = {}
+        for conn, _, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+        assert counts["/joint_states"] == 301 and counts["/clock"] == 301
+        assert counts["/arm/motor_command"] >= 300
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    with open(out / "pd_0.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert reader.get_header().profile == "ros2"
+        schemas = {s.name: s for s in reader.get_summary().schemas.values()}
+        n = sum(1 for _ in reader.iter_decoded_messages(topics=["/joint_states"]))
+    assert n == 301
+    from arm_bringup.message_definitions import full_text
+    assert schemas["sensor_msgs/msg/JointState"].data.decode() == full_text("sensor_msgs/msg/JointState")
+    assert schemas["sensor_msgs/msg/JointState"].encoding == "ros2msg"
+
+
+def test_zoh_mode_at_1e4_matches_its_twin_and_policy_mode(bags):
+    out = bags / "zoh"
+    arm("run", "flex2-point", "--set", "controller=pd", "--set", "command=zoh", "--set", "Ts=0.0001",
+        "--set", "duration=0.05", "--no-plots", "--out", str(out))
+    assert_equals_offline_twin(out, settings_of("flex2-point", controller="pd", command="zoh", Ts=1e-4,
+                                                duration=0.05))
+
+
+def test_zoh_above_the_stability_limit_diverges_detected_and_stopped(bags):
+    out = bags / "diverge"
+    proc = arm("run", "flex2-point", "--set", "controller=pd", "--set", "command=zoh", "--set", "Ts=0.001",
+               "--set", "duration=2", "--no-plots", "--out", str(out), check=False)
+    assert proc.returncode == 3, proc.stderr
+    report = json.loads((out / "report.json").read_text())
+    assert "diverged" in report["sim_message"]
+    assert report["steps"] < 2000
+
+
+def test_bad_setting_stops_before_any_process_starts(bags):
+    out = bags / "bad"
+    proc = arm("run", "flex2-point", "--set", "Ts=-1", "--out", str(out), check=False)
+    assert proc.returncode == 2
+    assert "'Ts'" in proc.stderr and "[1e-07, 0.1]" in proc.stderr
+    assert not out.exists() and not (bags / ".bad.run").exists()
+
+
+def test_node_with_a_bad_parameter_file_exits_2_naming_the_parameter(tmp_path):
+    from arm_bringup.launcher import find_executable
+    bad = tmp_path / "sim.yaml"
+    bad.write_text("sim:\n  ros__parameters:\n    Ts: 5.0\n")
+    env = dict(os.environ, ROS_DOMAIN_ID="99", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    proc = subprocess.run([str(find_executable("arm_sim", "sim")), "--ros-args", "--params-file", str(bad)],
+                          capture_output=True, text=True, timeout=60, env=env)
+    assert proc.returncode == 2
+    assert "'Ts' = 5.0" in proc.stderr and "[1e-07, 0.1]" in proc.stderr
+    typo = tmp_path / "typo.yaml"
+    typo.write_text("sim:\n  ros__parameters:\n    Tss: 0.001\n")
+    proc = subprocess.run([str(find_executable("arm_sim", "sim")), "--ros-args", "--params-file", str(typo)],
+                          capture_output=True, text=True, timeout=60, env=env)
+    assert proc.returncode == 2 and "'Tss'" in proc.stderr
+
+
+def test_lockstep_result_is_identical_with_a_cpu_hog(bags):
+    hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        out = bags / "hog"
+        arm("run", "flex2-point", "--set", "controller=pid_ff", *SHORT, "--out", str(out))
+    finally:
+        hog.kill()
+        hog.wait()
+    assert_equals_offline_twin(out, settings_of("flex2-point", controller="pid_ff", duration=0.3))
+
+
+def test_table3_pd_reproduced_through_the_stack(bags):
+    """The one end-to-end reproduction of flex2: 20 s, policy mode, Ts = 1 ms, published model and gains."""
+    out = bags / "table3"
+    proc = arm("run", "flex2-point", "--set", "controller=pd", "--no-plots", "--out", str(out), timeout=900)
+    report = json.loads(proc.stdout and (out / "report.json").read_text())
+    for name in ("e1", "e3", "e5", "e7"):
+        row = report["published"][name]
+        assert row["same_sign"], row
+        assert abs(row["relative_difference"]) < 0.05, row
+    assert "| e1 |" in (out / "report.md").read_text()
