@@ -13,6 +13,10 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <!-- python-control, mcap, mcap-ros2-support: from PyPI (requirements.txt); no rosdep keys -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -1,15 +1,10 @@
 """The sim node's parameter schema (defaults, units, bounds): the single source for the node, docs, launcher."""
 from arm_common.parameters import Param
 
-SIM_PARAMETERS = (
-    Param("system", "str", "flex2", "plant model", choices=("flex2",)),
+# Table 2 of seed 000: the flex2 model, declared once for every node that holds a model (sim, controllers).
+FLEX2_MODEL_PARAMETERS = (
     Param("variant", "str", "published", "flex2 model variant (docs/flex2-model.md)",
           choices=("published", "physical")),
-    Param("command", "str", "policy", "command mode: zoh = a current per step; policy = the per-step law",
-          choices=("zoh", "policy")),
-    Param("Ts", "float", 1e-3, "control period", "s", min=1e-7, max=0.1),
-    Param("duration", "float", 20.0, "simulated time of the run", "s", min=1e-6, max=1e5),
-    Param("substeps", "int", 10, "exponential-Euler sub-steps per control period", min=1, max=10000),
     Param("m1", "float", 1.0, "mass at the end of link 1", "kg", min=1e-6, max=1e3),
     Param("m2", "float", 1.0, "mass at the end of link 2", "kg", min=1e-6, max=1e3),
     Param("L1", "float", 0.8, "length of link 1", "m", min=1e-4, max=10.0),
@@ -21,6 +16,16 @@ SIM_PARAMETERS = (
     Param("J", "float", 0.0002, "motor inertia", "kg·m²", min=1e-9, max=1e3),
     Param("k_t", "float", 0.8, "motor torque constant", "N·m/A", min=1e-6, max=1e3),
     Param("g", "float", 9.8, "gravity", "m/s²", min=0.0, max=100.0),
+)
+
+SIM_PARAMETERS = (
+    Param("system", "str", "flex2", "plant model", choices=("flex2",)),
+    Param("command", "str", "policy", "command mode: zoh = a current per step; policy = the per-step law",
+          choices=("zoh", "policy")),
+    Param("Ts", "float", 1e-3, "control period", "s", min=1e-7, max=0.1),
+    Param("duration", "float", 20.0, "simulated time of the run", "s", min=1e-6, max=1e5),
+    Param("substeps", "int", 10, "exponential-Euler sub-steps per control period", min=1, max=10000),
+) + FLEX2_MODEL_PARAMETERS + (
     Param("divergence_limit", "float", 1e4, "largest |state| before the run is declared diverged",
           "rad, rad/s", min=1.0, max=1e12),
     Param("wait_for_nodes", "str", "", "comma-separated node names that must be up before step 0"),
