@@ -39,3 +39,12 @@ def arm(*args, timeout=600, env=None, check=True):
 @pytest.fixture
 def bags(tmp_path):
     return tmp_path
+
+
+@pytest.fixture
+def free_domain():
+    """A ROS_DOMAIN_ID nobody else uses for the test's length (the launcher's own lease)."""
+    from arm_bringup.launcher import DomainLease
+    lease = DomainLease()
+    yield lease.domain
+    lease.release()

@@ -97,11 +97,11 @@ def test_bad_setting_stops_before_any_process_starts(bags):
     assert not out.exists() and not (bags / ".bad.run").exists()
 
 
-def test_node_with_a_bad_parameter_file_exits_2_naming_the_parameter(tmp_path):
+def test_node_with_a_bad_parameter_file_exits_2_naming_the_parameter(tmp_path, free_domain):
     from arm_bringup.launcher import find_executable
     bad = tmp_path / "sim.yaml"
     bad.write_text("sim:\n  ros__parameters:\n    Ts: 5.0\n")
-    env = dict(os.environ, ROS_DOMAIN_ID="99", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = dict(os.environ, ROS_DOMAIN_ID=str(free_domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     proc = subprocess.run([str(find_executable("arm_sim", "sim")), "--ros-args", "--params-file", str(bad)],
                           capture_output=True, text=True, timeout=60, env=env)
     assert proc.returncode == 2

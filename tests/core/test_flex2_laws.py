@@ -1,0 +1,74 @@
+"""The control laws as plain classes: LQR-PID, gravity feedforward, references, the windowed analysis."""
+import math
+
+import numpy as np
+import pytest
+
+from arm_bringup.analysis import compare, windowed_extremes
+from arm_control.gravity_feedforward import feedforward_current
+from arm_control.lqr_pid import LqrPid
+from arm_control.references import reference
+from arm_sim import flex2_model as fm
+
+
+def test_pd_current_is_K_times_the_error_and_the_policy_law_carries_K():
+    K = np.arange(16.0).reshape(2, 8)
+    law = LqrPid(K)
+    x, x_ref = np.ones(8), np.full(8, 3.0)
+    assert np.array_equal(law.current(x, x_ref), K @ np.full(8, 2.0))
+    policy = law.law(x_ref, np.zeros(8))
+    assert np.array_equal(policy.gain, K) and np.array_equal(policy.current, [0.0, 0.0])
+    assert np.allclose(policy.current_at(x, 0.0), law.current(x, x_ref))
+
+
+def test_integral_accumulates_position_errors_only_and_enters_the_current():
+    Ki = np.array([[1.0, 0, 0, 0], [0, 0, 0, 2.0]])
+    law = LqrPid(np.zeros((2, 8)), Ki)
+    x_ref = np.array([1.0, 5.0, 0, 0, 0, 0, 3.0, 7.0])
+    law.integrate(np.zeros(8), x_ref, 0.1)
+    assert np.allclose(law.z, [0.1, 0.0, 0.0, 0.3])
+    assert np.allclose(law.current(x_ref, x_ref), [0.1, 0.6])
+
+
+def test_integral_freezes_while_a_saturated_motor_would_be_pushed_further():
+    law = LqrPid(np.zeros((2, 8)), np.eye(2, 4), current_limit=10.0)
+    law.integrate(np.zeros(8), np.ones(8), 0.1, applied_current=np.array([10.0, 0.0]))
+    assert np.array_equal(law.z, np.zeros(4))
+    law.integrate(np.zeros(8), np.ones(8), 0.1, applied_current=np.array([5.0, 0.0]))
+    assert np.allclose(law.z, [0.1, 0.1, 0.1, 0.1])
+
+
+def test_physical_feedforward_holds_the_reference_against_gravity():
+    p = fm.Flex2Params(variant="physical")
+    x_ref, _ = reference("point", 0.0)
+    U = feedforward_current(p, "physical", x_ref)
+    assert np.allclose(U * p.k_t, fm.gravity(p, x_ref[0], x_ref[2]))
+    assert np.allclose(np.abs(U), [21.87, 4.9], rtol=1e-3)
+
+
+def test_published_feedforward_is_eq_2_50_as_printed():
+    p = fm.Flex2Params(variant="published")
+    x_ref, _ = reference("point", 0.0)
+    G = fm.gravity(p, x_ref[0], x_ref[2])
+    P = fm.link_inverse_inertia(p, x_ref[2])
+    assert np.allclose(feedforward_current(p, "published", x_ref), [P[0] @ G, P[1] @ G])
+
+
+def test_rotating_reference_and_its_rate_are_consistent_and_unwrapped():
+    t, h = 17.3, 1e-6
+    x, rate = reference("rotating", t)
+    x2, _ = reference("rotating", t + h)
+    assert np.allclose((x2 - x) / h, rate, atol=1e-5)
+    assert x[2] == pytest.approx(math.sin(t) + t) and x[2] > 2 * math.pi
+
+
+def test_windowed_extremes_keep_the_sign_of_the_largest_sample_in_the_window():
+    t = np.linspace(0, 20, 2001)
+    e = np.zeros((len(t), 8))
+    e[:, 0] = np.where(t < 15, 5.0, -0.3 + 0.01 * (t - 15))    # large before the window
+    e[:, 2] = 0.2 * np.sin(t)
+    out = windowed_extremes(t, e, (15.0, 20.0))
+    assert out["e1"] == {"max_abs": pytest.approx(0.3), "signed": pytest.approx(-0.3)}
+    assert out["e3"]["signed"] == pytest.approx(0.2 * np.sin(t[(t >= 15)])[np.argmax(np.abs(np.sin(t[t >= 15])))])
+    row = compare(out, {"e1": -0.25})["e1"]
+    assert row["relative_difference"] == pytest.approx(-0.2) and row["same_sign"]
