@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from arm_bringup.analysis import compare, windowed_extremes
+from arm_bringup.flex2_analysis import compare, windowed_extremes
 from arm_control.gravity_feedforward import feedforward_current
 from arm_control.lqr_pid import LqrPid
 from arm_control.references import reference

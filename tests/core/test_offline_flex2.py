@@ -2,9 +2,9 @@
 integration tests; pid_ff's e5/e7 are known transcription errors, see test_published_tables)."""
 import pytest
 
-from arm_bringup.analysis import ERROR_SIGN, windowed_extremes
+from arm_bringup.flex2_analysis import ERROR_SIGN, windowed_extremes
 from arm_bringup.offline import run_flex2
-from arm_bringup.published import TABLE3
+from arm_bringup.flex2_published import TABLE3
 from arm_bringup.scenarios import load
 
 

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from arm_bringup.published import TABLE3
+from arm_bringup.flex2_published import TABLE3
 from arm_sim import flex2_model as fm
 
 

@@ -1,7 +1,7 @@
 """Long reproductions (pytest -m slow): zoh at Ts = 1e-4 s gives the policy mode's errors."""
 import pytest
 
-from arm_bringup.analysis import ERROR_SIGN, windowed_extremes
+from arm_bringup.flex2_analysis import ERROR_SIGN, windowed_extremes
 from arm_bringup.offline import run_flex2
 from arm_bringup.scenarios import load
 

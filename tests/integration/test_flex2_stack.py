@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from arm_bringup.analysis import load_recording
+from arm_bringup.flex2_analysis import load_recording
 from arm_bringup.offline import run_flex2
 from arm_bringup.scenarios import load
 

@@ -2,6 +2,7 @@
 
     arm run SCENARIO [--set key=value ...] [--out DIR]
     arm analyze PATH [--window T0 T1] [--json]
+    arm sweep NAME [--jobs N] [--set key=value ...]
     arm list
 """
 from __future__ import annotations
@@ -14,7 +15,8 @@ import sys
 import time
 from pathlib import Path
 
-from arm_bringup import analysis, published, report, scenarios, stacks
+from arm_bringup import scenarios, stacks, systems
+from arm_bringup.bag_reader import read_bag
 from arm_bringup.launcher import LaunchError, launch
 from arm_common.parameters import ParameterError
 
@@ -65,14 +67,12 @@ class ProgressBar:
             self.stream.write("\n")
 
 
-def analyse_and_write(path: Path, window=None, plots=True) -> dict:
-    rec = analysis.load_recording(path)
-    info = rec.run_info
-    pub = published.published_for(info.get("scenario", ""), info.get("settings", {})) if info else None
-    rep = analysis.analyse(rec, window, pub)
-    out_dir = path if path.is_dir() else path.parent
-    report.write(rec, rep, out_dir, with_plots=plots)
-    return rep
+def analyse_and_write(path: Path, window=None, plots=True, system: str | None = None):
+    """(report, its module): the analysis of the recording's system, written next to it."""
+    if system is None:
+        system = systems.detect(read_bag(path, topics=["/joint_states"]))
+    module = systems.report_module(system)
+    return module.analyse_recording(path, window, plots), module
 
 
 def cmd_run(args) -> int:
@@ -102,8 +102,8 @@ def cmd_run(args) -> int:
     if not (out / "metadata.yaml").exists():
         print(f"error: no recording was written; node logs in {out.parent}", file=sys.stderr)
         return result.exit_code or 1
-    rep = analyse_and_write(out, plots=not args.no_plots)
-    print(report.markdown(rep))
+    rep, module = analyse_and_write(out, plots=not args.no_plots, system=scn.system)
+    print(module.markdown(rep))
     print(f"recording and report: {out}", file=sys.stderr)
     return result.exit_code
 
@@ -113,12 +113,28 @@ def cmd_analyze(args) -> int:
     if not path.exists():
         print(f"error: {path} does not exist", file=sys.stderr)
         return 2
-    rep = analyse_and_write(path, tuple(args.window) if args.window else None, plots=not args.no_plots)
+    rep, module = analyse_and_write(path, tuple(args.window) if args.window else None,
+                                    plots=not args.no_plots, system=args.system)
     if args.json:
         print(json.dumps(rep, indent=2, default=float))
     else:
-        print(report.markdown(rep))
+        print(module.markdown(rep))
     return 0
+
+
+def cmd_sweep(args) -> int:
+    from arm_bringup.sweep import run_sweep
+    try:
+        sets = scenarios.parse_sets(args.set or [])
+        out = Path(args.out) if args.out else repo_bags_dir() / f"{args.name}_{time.strftime('%Y%m%d-%H%M%S')}"
+        summary, failures = run_sweep(args.name, out, args.jobs, sets, plots=not args.no_plots,
+                                      progress=lambda line: print(line, file=sys.stderr))
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    print(summary.read_text())
+    print(f"sweep written to {out}", file=sys.stderr)
+    return 1 if failures else 0
 
 
 def cmd_list(args) -> int:
@@ -142,7 +158,15 @@ def parser() -> argparse.ArgumentParser:
     a.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"))
     a.add_argument("--json", action="store_true")
     a.add_argument("--no-plots", action="store_true")
+    a.add_argument("--system", choices=sorted(systems.SYSTEMS), help="when the recording does not say")
     a.set_defaults(func=cmd_analyze)
+    sw = sub.add_parser("sweep", help="run a set of scenarios in parallel and write one comparison")
+    sw.add_argument("name")
+    sw.add_argument("--jobs", type=int, help="runs at a time (default: the number of cores)")
+    sw.add_argument("--set", action="append", metavar="KEY=VALUE", help="passed to every run")
+    sw.add_argument("--out", help="directory for the runs and the summary")
+    sw.add_argument("--no-plots", action="store_true")
+    sw.set_defaults(func=cmd_sweep)
     li = sub.add_parser("list", help="list scenarios")
     li.set_defaults(func=cmd_list)
     return p

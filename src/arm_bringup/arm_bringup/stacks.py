@@ -49,6 +49,7 @@ def flex2_nodes(settings: dict) -> list[NodeSpec]:
     driver["use_feedforward"] = with_ff
     nodes.append(NodeSpec("arm_motor_drive", "current_driver", "current_driver", driver, DRIVER_PARAMETERS))
     sim = _pick(SIM_PARAMETERS, s)
+    sim["system"] = "flex2"
     sim["wait_for_nodes"] = ",".join([n.name for n in nodes] + ["recorder"])
     nodes.append(NodeSpec("arm_sim", "sim", "sim", sim, SIM_PARAMETERS))
     known = {p.name for schema in FLEX2_SCHEMAS for p in schema} | {"controller"}
@@ -58,12 +59,8 @@ def flex2_nodes(settings: dict) -> list[NodeSpec]:
     return nodes
 
 
-STACKS = {"flex2": flex2_nodes}
-
-
 def resolve(system: str, settings: dict) -> list[NodeSpec]:
     """The nodes of a run with validated parameters (ParameterError names the first bad one)."""
-    if system not in STACKS:
-        raise ValueError(f"unknown system {system!r}; known: {', '.join(STACKS)}")
-    nodes = STACKS[system](settings)
+    from arm_bringup.systems import stack_function
+    nodes = stack_function(system)(settings)
     return [NodeSpec(n.package, n.executable, n.name, validate(n.schema, n.params), n.schema) for n in nodes]

@@ -16,14 +16,15 @@ from arm_common.motor_law import MotorLaw
 from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for, set_stamp, stamp_ns
 from arm_motor_drive.driver import CurrentDriver, DriverConfig
 from arm_motor_drive.parameters import DRIVER_PARAMETERS
-from arm_sim.flex2_model import JOINT_NAMES, MOTOR_NAMES
 
 
 class CurrentDriverNode(LockstepNode):
     def __init__(self):
         super().__init__("current_driver")
         c = self.cfg = declare_parameters(self, DRIVER_PARAMETERS)
-        self.driver = CurrentDriver(DriverConfig(n_motors=len(MOTOR_NAMES), current_limit=c["current_limit"],
+        self.joints = tuple(n for n in c["joints"].split(",") if n)
+        self.motors = tuple(n for n in c["motors"].split(",") if n)
+        self.driver = CurrentDriver(DriverConfig(n_motors=len(self.motors), current_limit=c["current_limit"],
                                                  slew_rate=c["slew_rate"], reject_above=c["reject_above"],
                                                  on_reject=c["on_reject"]))
         self.join = StampJoin(("feedback", "feedforward") if c["use_feedforward"] else ("feedback",))
@@ -40,10 +41,10 @@ class CurrentDriverNode(LockstepNode):
 
     def decode(self, name, msg):
         if name == "feedforward":
-            return messages.currents(msg, MOTOR_NAMES)
+            return messages.currents(msg, self.motors)
         if self.cfg["command"] == "policy":
-            return messages.law_from_message(msg, JOINT_NAMES, MOTOR_NAMES)
-        return MotorLaw(current=messages.currents(msg, MOTOR_NAMES))
+            return messages.law_from_message(msg, self.joints, self.motors)
+        return MotorLaw(current=messages.currents(msg, self.motors))
 
     def offer(self, name, msg):
         stamp = stamp_ns(msg)
@@ -52,8 +53,8 @@ class CurrentDriverNode(LockstepNode):
         except (KeyError, IndexError) as err:
             self.driver.counters.add("malformed")
             self.get_logger().error(f"malformed {name} message at stamp {stamp}: missing {err}")
-            value = MotorLaw(current=[float("nan")] * len(MOTOR_NAMES)) if name == "feedback" else \
-                [float("nan")] * len(MOTOR_NAMES)
+            value = MotorLaw(current=[float("nan")] * len(self.motors)) if name == "feedback" else \
+                [float("nan")] * len(self.motors)
         status, cached = self.join.add(name, stamp, value)
         if status == "duplicate" and name == "feedback":
             self.pub.publish(cached)
@@ -61,9 +62,9 @@ class CurrentDriverNode(LockstepNode):
             return
         law = self.driver.compose(cached["feedback"], cached.get("feedforward"), self.cfg["Ts"])
         if self.cfg["command"] == "policy":
-            out = messages.law_message(stamp, JOINT_NAMES, MOTOR_NAMES, law)
+            out = messages.law_message(stamp, self.joints, self.motors, law)
         else:
-            out = messages.joint_state(stamp, MOTOR_NAMES, effort=law.current)
+            out = messages.joint_state(stamp, self.motors, effort=law.current)
         self.join.answered(stamp, out)
         self.pub.publish(out)
         self.steps += 1

@@ -2,6 +2,8 @@
 from arm_common.parameters import Param
 
 DRIVER_PARAMETERS = (
+    Param("joints", "str", "link1,link2,motor1,motor2", "joints of the state, in order (the law's columns)"),
+    Param("motors", "str", "motor1,motor2", "motors the driver feeds, in order"),
     Param("command", "str", "policy", "zoh: send a current per step; policy: send the law over the step",
           choices=("zoh", "policy")),
     Param("use_feedforward", "bool", True, "wait for /arm/current/feedforward as well as the feedback"),

@@ -161,6 +161,7 @@ class Flex2Plant:
 
     joint_names = JOINT_NAMES
     motor_names = MOTOR_NAMES
+    supports_policy = True
 
     def __init__(self, params: Flex2Params, period: float, substeps: int):
         from arm_sim.stiff_step import ExponentialStepper
@@ -173,11 +174,19 @@ class Flex2Plant:
     def initial_state(self) -> np.ndarray:
         return np.zeros(8)  # Table 2: x(0) = 0
 
+    def statistics(self) -> dict:
+        return {"jacobian_updates": self.stepper.jacobian_updates}
+
     def step(self, x: np.ndarray, law) -> np.ndarray:
         return self.stepper.step(x, law)
 
-    def efforts(self, x: np.ndarray, current: np.ndarray) -> np.ndarray:
-        """JointState effort: the spring torque on each link, the motor torque k_t U on each motor [N·m]."""
+    def measure(self, x: np.ndarray, current: np.ndarray):
+        """/joint_states: positions, velocities, and as effort the spring torque on each link and the motor
+        torque k_t U on each motor [N·m]."""
         p = self.params
         tau_s = p.b_s * (x[[5, 7]] - x[[1, 3]]) + p.k_s * (x[[4, 6]] - x[[0, 2]])
-        return np.concatenate([tau_s, p.k_t * np.asarray(current, dtype=float)])
+        return x[0::2], x[1::2], np.concatenate([tau_s, p.k_t * np.asarray(current, dtype=float)])
+
+
+def plant_from_config(config: dict) -> Flex2Plant:
+    return Flex2Plant(Flex2Params.from_config(config), config["Ts"], config["substeps"])

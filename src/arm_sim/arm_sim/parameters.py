@@ -1,4 +1,4 @@
-"""The sim node's parameter schema (defaults, units, bounds): the single source for the node, docs, launcher."""
+"""The sim node's parameter schemas (defaults, units, bounds): the single source for the node, docs, launcher."""
 from arm_common.parameters import Param
 
 # Table 2 of seed 000: the flex2 model, declared once for every node that holds a model (sim, controllers).
@@ -18,14 +18,17 @@ FLEX2_MODEL_PARAMETERS = (
     Param("g", "float", 9.8, "gravity", "m/s²", min=0.0, max=100.0),
 )
 
-SIM_PARAMETERS = (
-    Param("system", "str", "flex2", "plant model", choices=("flex2",)),
+FLEX2_SIM_PARAMETERS = FLEX2_MODEL_PARAMETERS + (
+    Param("substeps", "int", 10, "exponential-Euler sub-steps per control period", min=1, max=10000),
+)
+
+# What every simulated system shares; `plants.sim_schema(system)` adds the plant's own parameters.
+SIM_COMMON_PARAMETERS = (
+    Param("system", "str", "flex2", "plant model", choices=("flex2", "rpp", "rrr")),
     Param("command", "str", "policy", "command mode: zoh = a current per step; policy = the per-step law",
           choices=("zoh", "policy")),
     Param("Ts", "float", 1e-3, "control period", "s", min=1e-7, max=0.1),
     Param("duration", "float", 20.0, "simulated time of the run", "s", min=1e-6, max=1e5),
-    Param("substeps", "int", 10, "exponential-Euler sub-steps per control period", min=1, max=10000),
-) + FLEX2_MODEL_PARAMETERS + (
     Param("divergence_limit", "float", 1e4, "largest |state| before the run is declared diverged",
           "rad, rad/s", min=1.0, max=1e12),
     Param("wait_for_nodes", "str", "", "comma-separated node names that must be up before step 0"),
@@ -35,3 +38,4 @@ SIM_PARAMETERS = (
     Param("answer_timeout_s", "float", 10.0, "end the run when no command came for this long", "s",
           min=0.1, max=3600.0),
 )
+SIM_PARAMETERS = SIM_COMMON_PARAMETERS + FLEX2_SIM_PARAMETERS   # the default system's full schema

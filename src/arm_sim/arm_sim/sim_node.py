@@ -18,8 +18,7 @@ from sensor_msgs.msg import JointState
 from arm_common import messages
 from arm_common.motor_law import MotorLaw
 from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for, stamp_ns
-from arm_sim import flex2_model
-from arm_sim.parameters import SIM_PARAMETERS
+from arm_sim.plants import make_plant, sim_schema
 
 EXIT_DIVERGED = 3
 EXIT_NO_ANSWER = 4
@@ -37,10 +36,14 @@ def diagnostic(node_name: str, level: bytes, message: str, t_ns: int, values: di
 class SimNode(LockstepNode):
     def __init__(self):
         super().__init__("sim")
-        self.cfg = declare_parameters(self, SIM_PARAMETERS)
+        system = self._parameter_overrides.get("system")
+        self.cfg = declare_parameters(self, sim_schema(system.value if system is not None else "flex2"))
         c = self.cfg
-        params = flex2_model.Flex2Params.from_config(c)
-        self.plant = flex2_model.Flex2Plant(params, c["Ts"], c["substeps"])
+        self.plant = make_plant(c["system"], c)
+        if c["command"] == "policy" and not self.plant.supports_policy:
+            from arm_common.node_runtime import NodeStartError
+            raise NodeStartError(f"sim: parameter 'command' = 'policy' is invalid for system {c['system']!r}: "
+                                 "allowed 'zoh'")
         self.ts_ns = int(round(c["Ts"] * 1e9))
         self.n_steps = int(round(c["duration"] / c["Ts"]))
         self.k = 0
@@ -64,13 +67,15 @@ class SimNode(LockstepNode):
     def t_ns(self, k: int) -> int:
         return k * self.ts_ns
 
-    def publish_state(self, current=np.zeros(2)):
+    def publish_state(self, current=None):
         t = self.t_ns(self.k)
         clock = Clock()
         clock.clock.sec, clock.clock.nanosec = divmod(t, 1_000_000_000)
         self.clock_pub.publish(clock)
-        self.state_pub.publish(messages.state_message(
-            t, self.plant.joint_names, self.x, self.plant.efforts(self.x, current)))
+        if current is None:
+            current = np.zeros(len(self.plant.motor_names))
+        position, velocity, effort = self.plant.measure(self.x, current)
+        self.state_pub.publish(messages.joint_state(t, self.plant.joint_names, position, velocity, effort))
 
     def ready(self) -> bool:
         names = set(self.get_node_names())
@@ -142,7 +147,7 @@ class SimNode(LockstepNode):
         values = {"steps": self.k, "final_stamp_ns": self.t_ns(self.k), "wall_s": f"{wall:.3f}",
                   "steps_per_s": f"{self.k / wall:.1f}" if wall > 0 else "0", "exit_code": code,
                   **{k: v for k, v in self.counts.items() if not k.startswith("_")},
-                  "jacobian_updates": self.plant.stepper.jacobian_updates}
+                  **getattr(self.plant, "statistics", lambda: {})()}
         self.diag_pub.publish(diagnostic("sim", level, message, self.t_ns(self.k), values))
         (self.get_logger().info if code == 0 else self.get_logger().error)(
             f"{message}; " + ", ".join(f"{k}={v}" for k, v in values.items()))

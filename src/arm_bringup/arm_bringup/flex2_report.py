@@ -6,7 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from arm_bringup.analysis import ERROR_NAMES, POSITION_ERRORS, Flex2Recording
+from arm_bringup import flex2_analysis
+from arm_bringup.flex2_analysis import ERROR_NAMES, POSITION_ERRORS, Flex2Recording
+from arm_bringup.flex2_published import published_for
 
 
 def error_table(report: dict) -> str:
@@ -102,4 +104,15 @@ def write(rec: Flex2Recording, report: dict, out_dir: Path, with_plots: bool = T
     return files
 
 
-__all__ = ["write", "markdown", "error_table", "plots", "POSITION_ERRORS"]
+def analyse_recording(path: Path, window=None, plots: bool = True) -> dict:
+    """Read the recording, analyse it, write report.json/report.md/plots next to it; return the report."""
+    path = Path(path)
+    rec = flex2_analysis.load_recording(path)
+    info = rec.run_info
+    pub = published_for(info.get("scenario", ""), info.get("settings", {})) if info else None
+    rep = flex2_analysis.analyse(rec, window, pub)
+    write(rec, rep, path if path.is_dir() else path.parent, with_plots=plots)
+    return rep
+
+
+__all__ = ["write", "markdown", "error_table", "plots", "analyse_recording", "POSITION_ERRORS"]
