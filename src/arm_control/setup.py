@@ -20,7 +20,11 @@ setup(
         "console_scripts": [
             "lqr_pid = arm_control.lqr_pid_node:main",
             "feedforward = arm_control.feedforward_node:main",
-            "reference = arm_control.reference_node:main"
+            "reference = arm_control.reference_node:main",
+            "rpp_reference = arm_control.rpp_reference_node:main",
+            "rpp_controller = arm_control.rpp_controller_node:main",
+            "rrr_reference = arm_control.rrr_reference_node:main",
+            "rrr_controller = arm_control.rrr_controller_node:main"
         ],
     },
 )
