@@ -20,7 +20,8 @@ setup(
     entry_points={
         "console_scripts": [
             "recorder = arm_bringup.recorder_node:main",
-            "arm = arm_bringup.cli:main"
+            "arm = arm_bringup.cli:main",
+            "composed = arm_bringup.composed:main"
         ],
     },
 )

@@ -91,7 +91,10 @@ def cmd_run(args) -> int:
           f"-> {out}", file=sys.stderr)
     bar = ProgressBar()
     try:
-        result = launch(nodes, out, run_info, progress=bar)
+        compose = scn.settings.get("compose", False)
+        if not isinstance(compose, bool):
+            raise LaunchError(f"setting 'compose' = {compose!r} is invalid: allowed true or false", 2)
+        result = launch(nodes, out, run_info, progress=bar, compose=compose)
     except LaunchError as err:
         bar.close()
         print(f"error: {err}", file=sys.stderr)

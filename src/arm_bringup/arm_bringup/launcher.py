@@ -140,8 +140,11 @@ def node_environment(domain: int) -> dict:
 
 
 def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
-           domain: int | None = None) -> LaunchResult:
-    """Run the stack to completion. `progress(k, n)` is called as the simulator reports progress."""
+           domain: int | None = None, compose: bool = False) -> LaunchResult:
+    """Run the stack to completion. `progress(sim_log)` is called while the simulator runs.
+
+    compose=True: the same nodes, parameter files and recording, in one `composed` process.
+    """
     bag_dir = Path(bag_dir)
     if bag_dir.exists():
         raise LaunchError(f"{bag_dir} exists already; choose another --out")
@@ -162,17 +165,30 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
         interrupted.append(signum)
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     t0 = time.monotonic()
+    def start(spec: NodeSpec, cmd: list[str]):
+        log = work / "logs" / f"{spec.name}.log"
+        with open(log, "wb") as out:
+            popen = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env,
+                                     start_new_session=True, stdin=subprocess.DEVNULL)
+        procs.append(Proc(spec, popen, log))
+
     try:
+        manifest = []
         for spec in order:
             params_file = work / "params" / f"{spec.name}.yaml"
             write_params_file(params_file, spec.name, spec.params)
-            exe = find_executable(spec.package, spec.executable)
-            log = work / "logs" / f"{spec.name}.log"
-            cmd = [str(exe), "--ros-args", "-r", f"__node:={spec.name}", "--params-file", str(params_file)]
-            with open(log, "wb") as out:
-                popen = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env,
-                                         start_new_session=True, stdin=subprocess.DEVNULL)
-            procs.append(Proc(spec, popen, log))
+            manifest.append({"package": spec.package, "executable": spec.executable, "name": spec.name,
+                             "params": str(params_file)})
+            if not compose:
+                exe = find_executable(spec.package, spec.executable)
+                start(spec, [str(exe), "--ros-args", "-r", f"__node:={spec.name}", "--params-file", str(params_file)])
+        if compose:
+            (work / "composed.json").write_text(json.dumps(manifest, indent=2))
+            start(NodeSpec("arm_bringup", "composed", "composed", {}),
+                  [str(find_executable("arm_bringup", "composed")), "--manifest", str(work / "composed.json")])
+            code, message = _supervise(procs, procs[0], interrupted, progress)
+            return LaunchResult(code, lease.domain, time.monotonic() - t0,
+                                {p.name: p.popen.returncode for p in procs}, message)
         sim = procs[-1]
         code, message = _supervise(procs, sim, interrupted, progress)
         for p in procs:

@@ -52,8 +52,8 @@ RECORDER_PARAMETERS = (
 
 
 class RecorderNode(LockstepNode):
-    def __init__(self):
-        super().__init__("recorder")
+    def __init__(self, own_signals: bool = True, composed: bool = False, **node_options):
+        super().__init__("recorder", **node_options)
         c = self.cfg = declare_parameters(self, RECORDER_PARAMETERS)
         if not c["bag"]:
             from arm_common.node_runtime import NodeStartError
@@ -73,9 +73,12 @@ class RecorderNode(LockstepNode):
         self.stop_requested = False
         self.last_message = time.monotonic()
         self.create_timer(0.05, self.on_poll)
-        signal.signal(signal.SIGINT, self.on_signal)
-        signal.signal(signal.SIGTERM, self.on_signal)
         self.interrupted = False
+        # Composed in one process with the publishers: they stay until the recorder is done.
+        self.wait_for_publishers = not composed
+        if own_signals:
+            signal.signal(signal.SIGINT, self.on_signal)
+            signal.signal(signal.SIGTERM, self.on_signal)
 
     def _writer_for(self, topic):
         def write(raw: bytes):
@@ -88,12 +91,12 @@ class RecorderNode(LockstepNode):
         if any(s.name == "sim" and any(v.key == "exit_code" for v in s.values) for s in msg.status):
             self.run_ended = True
 
-    def on_signal(self, signum, frame):
+    def on_signal(self, signum=None, frame=None):
         self.interrupted = True
         self.stop_requested = True
 
     def on_poll(self):
-        publishers_left = any(self.count_publishers(t) > 0 for t in self.topics)
+        publishers_left = self.wait_for_publishers and any(self.count_publishers(t) > 0 for t in self.topics)
         if (self.run_ended and not publishers_left) or self.stop_requested:
             if time.monotonic() - self.last_message > DRAIN_QUIET_S:
                 self.done = True

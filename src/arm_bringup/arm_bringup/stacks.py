@@ -59,8 +59,12 @@ def flex2_nodes(settings: dict) -> list[NodeSpec]:
     return nodes
 
 
+# Settings that choose how a run is launched rather than what a node does.
+LAUNCH_SETTINGS = ("compose",)
+
+
 def resolve(system: str, settings: dict) -> list[NodeSpec]:
     """The nodes of a run with validated parameters (ParameterError names the first bad one)."""
     from arm_bringup.systems import stack_function
-    nodes = stack_function(system)(settings)
+    nodes = stack_function(system)({k: v for k, v in settings.items() if k not in LAUNCH_SETTINGS})
     return [NodeSpec(n.package, n.executable, n.name, validate(n.schema, n.params), n.schema) for n in nodes]

@@ -15,4 +15,5 @@ settings:
   m2: 1.0
   L2: 0.05
   current_limit: .inf
+  compose: false           # true: all nodes in one process (same topics, recording, numbers)
 window: [15.0, 20.0]

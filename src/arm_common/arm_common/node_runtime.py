@@ -71,8 +71,9 @@ def set_stamp(header, t_ns: int) -> None:
 class LockstepNode(Node):
     """A node that may finish by itself (`self.done = True`) and keeps an exit code."""
 
-    def __init__(self, name: str):
-        super().__init__(name, automatically_declare_parameters_from_overrides=False)
+    def __init__(self, name: str, **node_options):
+        # node_options: e.g. cli_args=["--ros-args", "--params-file", f] when composed in one process.
+        super().__init__(name, automatically_declare_parameters_from_overrides=False, **node_options)
         self.done = False
         self.exit_code = 0
 
@@ -124,4 +125,5 @@ def main_for(factory: Callable[[], LockstepNode], own_signals: bool = False) -> 
     """A console-script entry point for `factory`."""
     def main(args=None):
         sys.exit(run_node(factory, args, own_signals))
+    main.node_factory = factory   # the composed mode builds the same node in its own process
     return main

@@ -12,8 +12,8 @@ from arm_sim.flex2_model import JOINT_NAMES, MOTOR_NAMES, Flex2Params
 
 
 class FeedforwardNode(LockstepNode):
-    def __init__(self):
-        super().__init__("feedforward")
+    def __init__(self, **node_options):
+        super().__init__("feedforward", **node_options)
         self.cfg = declare_parameters(self, FEEDFORWARD_PARAMETERS)
         self.params = Flex2Params.from_config(self.cfg)
         self.pub = self.create_publisher(JointState, "/arm/current/feedforward", RUN_QOS)

@@ -22,8 +22,8 @@ from arm_sim.flex2_model import JOINT_NAMES, MOTOR_NAMES, Flex2Params
 
 
 class LqrPidNode(LockstepNode):
-    def __init__(self):
-        super().__init__("lqr_pid")
+    def __init__(self, **node_options):
+        super().__init__("lqr_pid", **node_options)
         c = self.cfg = declare_parameters(self, LQR_PID_PARAMETERS)
         design = flex2_gains.design(Flex2Params.from_config(c), c["gains"], c["Ts"])
         K = design["K"]

@@ -20,4 +20,6 @@ FEEDFORWARD_PARAMETERS = MODEL_PARAMETERS + (
 
 REFERENCE_PARAMETERS = (
     Param("reference", "str", "point", "reference trajectory", choices=("point", "rotating")),
+    Param("Ts", "float", 1e-3, "control period: the reference of the next step is sent one step ahead",
+          "s", min=1e-7, max=0.1),
 )

@@ -19,8 +19,8 @@ from arm_motor_drive.parameters import DRIVER_PARAMETERS
 
 
 class CurrentDriverNode(LockstepNode):
-    def __init__(self):
-        super().__init__("current_driver")
+    def __init__(self, **node_options):
+        super().__init__("current_driver", **node_options)
         c = self.cfg = declare_parameters(self, DRIVER_PARAMETERS)
         self.joints = tuple(n for n in c["joints"].split(",") if n)
         self.motors = tuple(n for n in c["motors"].split(",") if n)

@@ -108,8 +108,8 @@ def derivative(p: Flex2Params, x: np.ndarray, U: np.ndarray) -> np.ndarray:
     Written on scalars: it runs at every sub-step of every step, where numpy's per-call overhead on
     2-vectors would dominate.
     """
-    th1, dth1, th2, dth2, thM1, dthM1, thM2, dthM2 = (float(v) for v in x)
-    U1, U2 = float(U[0]), float(U[1])
+    th1, dth1, th2, dth2, thM1, dthM1, thM2, dthM2 = x.tolist()
+    U1, U2 = np.asarray(U, dtype=float).tolist()
     # Mass matrix (eq 2.43) and P.
     c2, s2 = math.cos(th2), math.sin(th2)
     m22 = p.m2 * p.L2 * p.L2

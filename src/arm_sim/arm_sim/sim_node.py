@@ -34,8 +34,8 @@ def diagnostic(node_name: str, level: bytes, message: str, t_ns: int, values: di
 
 
 class SimNode(LockstepNode):
-    def __init__(self):
-        super().__init__("sim")
+    def __init__(self, **node_options):
+        super().__init__("sim", **node_options)
         system = self._parameter_overrides.get("system")
         self.cfg = declare_parameters(self, sim_schema(system.value if system is not None else "flex2"))
         c = self.cfg

@@ -72,16 +72,21 @@ class ExponentialStepper:
     def step(self, x: np.ndarray, law: MotorLaw) -> np.ndarray:
         h = self._h
         limited = np.isfinite(law.current_limit)
-        no_limit = np.zeros(self._B.shape[1], dtype=bool)
+        open_inputs = np.zeros(self._B.shape[1], dtype=bool)
         z = np.array(x, dtype=float)
+        ramp, ramp_from = 0.0, None
         for j in range(self._substeps):
             tau = j * h
-            open_inputs = law.saturated(z, tau) if limited else no_limit
+            if limited:
+                open_inputs = law.saturated(z, tau)
             # The operating point is checked at every sub-step: the first milliseconds of a cheap-control
             # transient move the state far within one control period.
-            phi1, phi2 = self._phis(z, law, open_inputs)
-            F = self._f(z, law.current_at(z, tau))
-            z = z + h * (phi1 @ F)
-            if law.gain is not None:
-                z = z + h * h * (phi2 @ (self._B @ ((law.gain * ~open_inputs[:, None]) @ law.reference_rate)))
+            phi1, phi2 = phis = self._phis(z, law, open_inputs)
+            if law.gain is not None and ramp_from is not phis:
+                # The reference's ramp enters through φ2; constant while φ and the open inputs are.
+                closed_gain = law.gain * ~open_inputs[:, None]
+                ramp, ramp_from = h * h * (phi2 @ (self._B @ (closed_gain @ law.reference_rate))), phis
+            z = z + h * (phi1 @ self._f(z, law.current_at(z, tau))) + ramp
+            if limited:
+                ramp_from = None
         return z
