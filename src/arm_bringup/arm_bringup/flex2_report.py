@@ -51,32 +51,42 @@ def markdown(report: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plots(rec: Flex2Recording, report: dict, out_dir: Path) -> list[Path]:
+def _save(fig, ax_list, path: Path, data: dict) -> None:
+    """Save the figure and keep the data behind every curve (label → (x, y)) for the tests."""
+    data[path.name] = {line.get_label(): (line.get_xdata(), line.get_ydata())
+                       for ax in ax_list for line in ax.get_lines()}
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+
+
+def plots(rec: Flex2Recording, report: dict, out_dir: Path) -> dict:
+    """The dissertation's figures: (a) position errors, (b) velocity errors, (c) the steady state, plus link
+    and motor angles and motor currents. Returns {file name: {curve label: (x, y)}}."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     e, t = rec.errors, rec.t
-    out = []
+    data: dict = {}
+    title = f"{report['scenario']} {report['controller']}"
     specs = [("errors_position.png", "(a) position errors [rad]", [0, 2, 4, 6], None),
              ("errors_velocity.png", "(b) velocity errors [rad/s]", [1, 3, 5, 7], None),
              ("errors_steady.png", "(c) steady state (window) [rad]", [0, 2, 4, 6], tuple(report["window"]))]
-    for fname, title, cols, window in specs:
+    for fname, label, cols, window in specs:
         fig, ax = plt.subplots(figsize=(8, 4.5))
         mask = np.ones_like(t, dtype=bool) if window is None else (t >= window[0]) & (t <= window[1])
         for c in cols:
             ax.plot(t[mask], e[mask, c], label=ERROR_NAMES[c])
         ax.set_xlabel("t [s]")
-        ax.set_title(f"{report['scenario']} {report['controller']}: {title}")
+        ax.set_title(f"{title}: {label}")
         ax.grid(True, alpha=0.3)
         ax.legend()
-        fig.tight_layout()
-        fig.savefig(out_dir / fname, dpi=90)
+        _save(fig, [ax], out_dir / fname, data)
         plt.close(fig)
-        out.append(out_dir / fname)
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for k, name in enumerate(("θ1", "θ2", "θM1", "θM2")):
+    for k, name in enumerate(("theta1", "theta2", "thetaM1", "thetaM2")):
         a1.plot(t, rec.x[:, 2 * k], label=name)
     a1.set_ylabel("angle [rad]")
+    a1.set_title(f"{title}: angles and motor currents")
     a1.legend()
     a1.grid(True, alpha=0.3)
     k_t = float(report["settings"].get("k_t", 0.8))
@@ -87,11 +97,9 @@ def plots(rec: Flex2Recording, report: dict, out_dir: Path) -> list[Path]:
     a2.set_xlabel("t [s]")
     a2.legend()
     a2.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out_dir / "angles_currents.png", dpi=90)
+    _save(fig, [a1, a2], out_dir / "angles_currents.png", data)
     plt.close(fig)
-    out.append(out_dir / "angles_currents.png")
-    return out
+    return data
 
 
 def write(rec: Flex2Recording, report: dict, out_dir: Path, with_plots: bool = True) -> list[Path]:
@@ -100,7 +108,7 @@ def write(rec: Flex2Recording, report: dict, out_dir: Path, with_plots: bool = T
     (out_dir / "report.md").write_text(markdown(report))
     files = [out_dir / "report.json", out_dir / "report.md"]
     if with_plots:
-        files += plots(rec, report, out_dir)
+        files += [out_dir / name for name in plots(rec, report, out_dir)]
     return files
 
 

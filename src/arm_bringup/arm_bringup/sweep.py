@@ -8,6 +8,7 @@ spoil the others.
 from __future__ import annotations
 
 import importlib
+import inspect
 import json
 import os
 import subprocess
@@ -73,7 +74,10 @@ def run_sweep(name: str, out_dir: Path, jobs: int | None = None, sets: dict | No
             progress(f"[{len(reports) + len(set(failures) - set(reports))}/{len(runs)}] {run_name}: "
                      f"{'ok' if not problem else 'FAILED ' + problem.splitlines()[0]}")
     wall = time.monotonic() - t0
-    text = sweep.summarize(reports, failures, out_dir)
+    if "sets" in inspect.signature(sweep.summarize).parameters:
+        text = sweep.summarize(reports, failures, out_dir, sets=sets or {})
+    else:
+        text = sweep.summarize(reports, failures, out_dir)
     text += f"\n\n{len(runs)} runs, {jobs} at a time, {wall:.1f} s wall; failed: {', '.join(failures) or 'none'}\n"
     summary = out_dir / "summary.md"
     summary.write_text(text)

@@ -1,0 +1,90 @@
+"""The study's tables come from the recordings; analysis works on a bag without our metadata;
+composed and distributed runs give identical numbers."""
+import json
+import shutil
+
+import numpy as np
+import pytest
+import yaml
+
+from arm_bringup.flex2_report import analyse_recording
+from arm_bringup.flex2_study import study_tables
+
+from conftest import arm
+
+SHORT = ["--set", "duration=0.3", "--no-plots"]
+
+
+def rewrite_bag(src, dst, keep_metadata=True, edit=None):
+    """Copy a recording message by message into a new bag; `edit(topic, msg)` may change decoded messages
+    (re-serialised with rosbags' CDR serialiser); without metadata it looks like a foreign recording."""
+    from mcap.reader import make_reader
+    from rosbags.typesys import Stores, get_typestore
+    from arm_bringup.bag_writer import BagWriter
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with open(next(src.glob("*.mcap")), "rb") as f, BagWriter(dst) as writer:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        for channel in summary.channels.values():
+            schema = summary.schemas[channel.schema_id]
+            writer.add_topic(channel.topic, schema.name, channel.metadata["offered_qos_profiles"])
+        if keep_metadata:
+            for record in reader.iter_metadata():
+                if record.name == "arm_run":
+                    writer.add_metadata(record.name, dict(record.metadata))
+        for schema, channel, message in reader.iter_messages():
+            data = message.data
+            if edit is not None:
+                msg = store.deserialize_cdr(data, schema.name)
+                if edit(channel.topic, msg):
+                    data = store.serialize_cdr(msg, schema.name)
+            writer.write(channel.topic, bytes(data), message.log_time, message.publish_time)
+
+
+def test_composed_and_distributed_runs_give_identical_reports(bags):
+    for name, compose in (("dist", "false"), ("comp", "true")):
+        arm("run", "flex2-rotating", "--set", "controller=pid_ff", "--set", f"compose={compose}", *SHORT,
+            "--out", str(bags / name))
+    a = json.loads((bags / "dist" / "report.json").read_text())
+    b = json.loads((bags / "comp" / "report.json").read_text())
+    assert a["errors"] == b["errors"] and a["currents"] == b["currents"] and a["steps"] == b["steps"]
+    assert {p.stem for p in (bags / "comp" / "run" / "logs").iterdir()} == {"composed"}
+
+
+def test_tables_change_when_a_recording_changes(bags):
+    arm("run", "flex2-point", "--set", "controller=pd", "--set", "compose=true", *SHORT, "--out", str(bags / "pd"))
+    arm("run", "flex2-point", "--set", "controller=pd_ff", "--set", "compose=true", *SHORT,
+        "--out", str(bags / "pdff"))
+    before = study_tables({"pd": analyse_recording(bags / "pd", plots=False),
+                           "pdff": analyse_recording(bags / "pdff", plots=False)})
+
+    def shift_link1(topic, msg):
+        if topic != "/joint_states":
+            return False
+        position = msg.position.copy()      # rosbags hands out read-only views of the buffer
+        position[0] += 0.01
+        msg.position = position
+        return True
+    rewrite_bag(bags / "pd", bags / "pd_edited", edit=shift_link1)
+    after = study_tables({"pd": analyse_recording(bags / "pd_edited", plots=False),
+                          "pdff": analyse_recording(bags / "pdff", plots=False)})
+    cell_b, cell_a = before["published"]["point"], after["published"]["point"]
+    assert cell_a["errors"]["pd"]["e3"] == cell_b["errors"]["pd"]["e3"]
+    assert cell_a["errors"]["pd"]["e1"] != cell_b["errors"]["pd"]["e1"]
+    assert cell_a["reduction"]["pd_ff"]["e1"] != cell_b["reduction"]["pd_ff"]["e1"]
+
+
+def test_analyze_reads_a_bag_without_our_metadata_like_ros2_bag_record(bags):
+    arm("run", "flex2-point", "--set", "controller=pd", "--set", "compose=true", *SHORT, "--out", str(bags / "ours"))
+    rewrite_bag(bags / "ours", bags / "foreign", keep_metadata=False)
+    proc = arm("analyze", str(bags / "foreign"), "--json", "--no-plots")
+    report = json.loads(proc.stdout)
+    ours = json.loads((bags / "ours" / "report.json").read_text())
+    # Same data, same errors over the same window; only what the metadata told (scenario, settings) is unknown.
+    window_errors = json.loads(arm("analyze", str(bags / "ours"), "--json", "--no-plots", "--window",
+                                   *map(str, report["window"])).stdout)["errors"]
+    assert report["errors"] == window_errors
+    assert report["scenario"] == "unknown"
+    bare = bags / "bare.mcap"
+    shutil.copy(next((bags / "foreign").glob("*.mcap")), bare)
+    assert json.loads(arm("analyze", str(bare), "--json", "--no-plots").stdout)["errors"] == report["errors"]
