@@ -77,6 +77,7 @@ class Bag:
     truncation_reason: str = ""
     undecodable: dict[str, int] = field(default_factory=dict)
     decode_errors: dict[str, str] = field(default_factory=dict)
+    raw: dict[str, list[tuple[int, bytes]]] = field(default_factory=dict)  # topics read undecoded
 
     @property
     def message_counts(self) -> dict[str, int]:
@@ -180,8 +181,8 @@ def _records(path: Path) -> tuple[Iterator[Any], _Scan, Callable[[], str]]:
     return generate(), scan, lambda: late_error[0]
 
 
-def _read_file(path: Path, bag: Bag, topics: set[str] | None) -> None:
-    """Decode one MCAP file into ``bag``."""
+def _read_file(path: Path, bag: Bag, topics: set[str] | None, raw_topics: set[str] = frozenset()) -> None:
+    """Decode one MCAP file into ``bag`` (``raw_topics``: keep the CDR bytes in ``bag.raw`` instead)."""
     factory = DecoderFactory()
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
@@ -192,6 +193,9 @@ def _read_file(path: Path, bag: Bag, topics: set[str] | None) -> None:
             channel = channels.get(record.channel_id)
             if channel is None:
                 _undecodable(bag, f"<channel {record.channel_id}>", "message before its channel")
+                continue
+            if channel.topic in raw_topics:
+                bag.raw.setdefault(channel.topic, []).append((record.log_time, bytes(record.data)))
                 continue
             if topics is not None and channel.topic not in topics:
                 continue
@@ -279,10 +283,12 @@ def bag_files(path: Path) -> tuple[list[Path], dict[str, Any] | None]:
     return files, info
 
 
-def read_bag(path: Path | str, topics: Iterable[str] | None = None) -> Bag:
+def read_bag(path: Path | str, topics: Iterable[str] | None = None,
+             raw_topics: Iterable[str] = ()) -> Bag:
     """Read and decode a bag directory or a bare ``.mcap`` file.
 
-    ``topics`` limits decoding to those topics (all by default). Never raises for a truncated
+    ``topics`` limits decoding to those topics (all by default); ``raw_topics`` are not decoded but
+    kept as CDR bytes in ``Bag.raw`` (for :mod:`arm_bringup.cdr_arrays`). Never raises for a truncated
     file: check ``Bag.truncated``.
     """
     path = Path(path)
@@ -295,8 +301,8 @@ def read_bag(path: Path | str, topics: Iterable[str] | None = None) -> Bag:
     bag = Bag(path=path, files=files, bag_metadata=info)
     wanted = set(topics) if topics is not None else None
     for file in files:
-        _read_file(file, bag, wanted)
-    for items in bag.messages.values():
+        _read_file(file, bag, wanted, set(raw_topics))
+    for items in list(bag.messages.values()) + list(bag.raw.values()):
         items.sort(key=lambda item: item[0])  # stable: file order among equal log times
     return bag
 

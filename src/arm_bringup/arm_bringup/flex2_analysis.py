@@ -15,14 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-from arm_bringup.bag_reader import joint_state_arrays, read_bag
+from arm_bringup import cdr_arrays
+from arm_bringup.bag_reader import read_bag
 from arm_sim.flex2_model import JOINT_NAMES
 
 ERROR_READING = "x - x_ref"          # the published tables' sign (the printed definition is x_ref − x)
 ERROR_SIGN = +1.0                    # e = ERROR_SIGN · (x − x̃)
 ERROR_NAMES = tuple(f"e{i}" for i in range(1, 9))
 POSITION_ERRORS = ("e1", "e3", "e5", "e7")
-ANALYSED_TOPICS = ("/joint_states", "/arm/reference", "/diagnostics", "/arm/controller_design")
 
 
 @dataclass
@@ -44,44 +44,40 @@ class Flex2Recording:
         return ERROR_SIGN * (self.x - self.x_ref)
 
 
-def _state_columns(names, position, velocity):
+def _columns(names, pos, vel, what):
+    """(position, velocity)-per-joint columns in flex2's state order, by joint name."""
     index = {n: i for i, n in enumerate(names)}
     missing = [j for j in JOINT_NAMES if j not in index]
     if missing:
-        raise ValueError(f"joints {missing} missing from the recording (names: {names})")
-    x = np.empty((position.shape[0], 8))
+        raise ValueError(f"joints {missing} missing from {what} (names: {names})")
+    x = np.empty((pos.shape[0], 8))
     for k, j in enumerate(JOINT_NAMES):
-        x[:, 2 * k], x[:, 2 * k + 1] = position[:, index[j]], velocity[:, index[j]]
-    return x
+        x[:, 2 * k], x[:, 2 * k + 1] = pos[:, index[j]], vel[:, index[j]]
+    return x, index
 
 
-def _reference_arrays(bag):
-    stamps, rows = [], []
-    seen = set()
-    for _, msg in bag.messages.get("/arm/reference", []):
-        s = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
-        if s in seen:
-            continue
-        seen.add(s)
-        index = {n: i for i, n in enumerate(msg.joint_names)}
-        pt = msg.points[0]
-        row = []
-        for j in JOINT_NAMES:
-            row += [pt.positions[index[j]], pt.velocities[index[j]]]
-        stamps.append(s)
-        rows.append(row)
-    order = np.argsort(stamps)
-    return np.array(stamps, dtype=np.int64)[order], np.array(rows, dtype=float).reshape(-1, 8)[order]
+def _unique_by_stamp(stamps: np.ndarray):
+    """Indices of the first message of each stamp, in stamp order, and how many duplicates were dropped."""
+    _, first = np.unique(stamps, return_index=True)
+    return first, len(stamps) - len(first)
 
 
 def load_recording(path: str | Path) -> Flex2Recording:
-    bag = read_bag(path, topics=ANALYSED_TOPICS)
-    js = joint_state_arrays(bag, "/joint_states")
-    x = _state_columns(js.names, js.position, js.velocity)
-    index = {n: i for i, n in enumerate(js.names)}
-    torque = np.column_stack([js.effort[:, index[m]] for m in ("motor1", "motor2")])
-    ref_stamps, x_ref = _reference_arrays(bag)
-    common, i_state, i_ref = np.intersect1d(js.stamps_ns, ref_stamps, return_indices=True)
+    bag = read_bag(path, topics=("/diagnostics", "/arm/controller_design"),
+                   raw_topics=("/joint_states", "/arm/reference"))
+    raw_states = [data for _, data in bag.raw.get("/joint_states", [])]
+    if not raw_states:
+        raise ValueError(f"{path}: no /joint_states in the recording")
+    stamps, names, (pos, vel, eff) = cdr_arrays.series(raw_states, cdr_arrays.joint_state_layout)
+    keep, duplicates = _unique_by_stamp(stamps)
+    x, index = _columns(names, pos[keep], vel[keep], "/joint_states")
+    torque = np.column_stack([eff[keep, index[m]] for m in ("motor1", "motor2")])
+    ref_stamps, ref_names, (rpos, rvel, _acc, _eff) = cdr_arrays.series(
+        [data for _, data in bag.raw.get("/arm/reference", [])], cdr_arrays.trajectory_layout)
+    ref_keep, _ = _unique_by_stamp(ref_stamps)
+    x_ref, _ = _columns(ref_names, rpos[ref_keep], rvel[ref_keep], "/arm/reference") if len(ref_keep) else \
+        (np.zeros((0, 8)), None)
+    common, i_state, i_ref = np.intersect1d(stamps[keep], ref_stamps[ref_keep], return_indices=True)
     info = {}
     for record in bag.metadata_named("arm_run"):
         info = {k: json.loads(v) for k, v in record.items()}
@@ -95,7 +91,7 @@ def load_recording(path: str | Path) -> Flex2Recording:
                                 if isinstance(s.level, bytes) else int(s.level), "message": s.message,
                                 "values": {v.key: v.value for v in s.values}})
     return Flex2Recording(common / 1e9, x[i_state], x_ref[i_ref], torque[i_state], info, diagnostics, design,
-                          bag.truncated, bag.truncation_reason or "", js.duplicates, Path(path))
+                          bag.truncated, bag.truncation_reason or "", duplicates, Path(path))
 
 
 def windowed_extremes(t: np.ndarray, e: np.ndarray, window: tuple[float, float]) -> dict:

@@ -1,0 +1,54 @@
+"""Raw-CDR time series equal what a CDR deserialiser reads, for shared and for changing layouts."""
+import numpy as np
+import pytest
+
+from arm_bringup import cdr_arrays
+
+rosbags_typesys = pytest.importorskip("rosbags.typesys")
+store = rosbags_typesys.get_typestore(rosbags_typesys.Stores.ROS2_JAZZY)
+JointState = store.types["sensor_msgs/msg/JointState"]
+JointTrajectory = store.types["trajectory_msgs/msg/JointTrajectory"]
+JointTrajectoryPoint = store.types["trajectory_msgs/msg/JointTrajectoryPoint"]
+Header = store.types["std_msgs/msg/Header"]
+Time = store.types["builtin_interfaces/msg/Time"]
+Duration = store.types["builtin_interfaces/msg/Duration"]
+
+
+def joint_state(t_ns, names, pos, vel, eff, frame=""):
+    msg = JointState(header=Header(stamp=Time(sec=t_ns // 10**9, nanosec=t_ns % 10**9), frame_id=frame),
+                     name=list(names), position=np.array(pos, float), velocity=np.array(vel, float),
+                     effort=np.array(eff, float))
+    return bytes(store.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
+
+
+def test_shared_layout_series_equals_the_values_written():
+    rng = np.random.default_rng(0)
+    names = ["link1", "link2", "motor1", "motor2"]
+    rows = rng.normal(size=(50, 12))
+    raws = [joint_state(k * 1_000_000, names, r[:4], r[4:8], r[8:]) for k, r in enumerate(rows)]
+    stamps, got_names, (pos, vel, eff) = cdr_arrays.series(raws, cdr_arrays.joint_state_layout)
+    assert got_names == names and np.array_equal(stamps, np.arange(50) * 1_000_000)
+    assert np.array_equal(pos, rows[:, :4]) and np.array_equal(vel, rows[:, 4:8]) and np.array_equal(eff, rows[:, 8:])
+
+
+def test_messages_with_another_layout_are_parsed_one_by_one():
+    names = ["a", "b"]
+    raws = [joint_state(1, names, [1, 2], [3, 4], [5, 6]),
+            joint_state(2, names, [7, 8], [9, 10], [], frame="x"),       # same names, other length
+            joint_state(3, names, [11, 12], [13, 14], [15, 16], frame="y")]  # same length as 1, other bytes
+    stamps, _, (pos, vel, eff) = cdr_arrays.series(raws, cdr_arrays.joint_state_layout)
+    assert np.array_equal(stamps, [1, 2, 3])
+    assert np.array_equal(pos, [[1, 2], [7, 8], [11, 12]])
+    assert np.isnan(eff[1]).all() and np.array_equal(eff[2], [15, 16])
+
+
+def test_one_point_trajectory_series():
+    point = JointTrajectoryPoint(positions=np.array([1.0, 2.0]), velocities=np.array([3.0, 4.0]),
+                                 accelerations=np.array([5.0, 6.0]), effort=np.array([]),
+                                 time_from_start=Duration(sec=0, nanosec=0))
+    msg = JointTrajectory(header=Header(stamp=Time(sec=2, nanosec=5), frame_id=""), joint_names=["a", "b"],
+                          points=[point])
+    raw = bytes(store.serialize_cdr(msg, "trajectory_msgs/msg/JointTrajectory"))
+    stamps, names, (p, v, a, e) = cdr_arrays.series([raw, raw], cdr_arrays.trajectory_layout)
+    assert names == ["a", "b"] and stamps[0] == 2_000_000_005
+    assert np.array_equal(a, [[5, 6], [5, 6]]) and e.shape == (2, 0)
