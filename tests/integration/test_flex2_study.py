@@ -88,3 +88,10 @@ def test_analyze_reads_a_bag_without_our_metadata_like_ros2_bag_record(bags):
     bare = bags / "bare.mcap"
     shutil.copy(next((bags / "foreign").glob("*.mcap")), bare)
     assert json.loads(arm("analyze", str(bare), "--json", "--no-plots").stdout)["errors"] == report["errors"]
+
+
+def test_run_with_the_live_view(bags):
+    proc = arm("run", "flex2-point", "--set", "controller=pd", "--set", "compose=true", *SHORT, "--watch",
+               "--out", str(bags / "watched"))
+    assert "arm watch" in proc.stderr and "error (x - ref)" in proc.stderr and "motor2" in proc.stderr
+    assert json.loads((bags / "watched" / "report.json").read_text())["steps"] == 300

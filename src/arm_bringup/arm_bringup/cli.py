@@ -1,8 +1,10 @@
 """`arm`: run scenarios through the distributed stack, analyse recordings, list scenarios.
 
-    arm run SCENARIO [--set key=value ...] [--out DIR]
+    arm run SCENARIO [--set key=value ...] [--out DIR] [--watch]
+    arm watch --domain N
     arm analyze PATH [--window T0 T1] [--json]
     arm sweep NAME [--jobs N] [--set key=value ...]
+    arm bench [--json] [--duration S] [--repeat N]
     arm list
 """
 from __future__ import annotations
@@ -90,15 +92,24 @@ def cmd_run(args) -> int:
     print(f"running {scn.name} ({', '.join(f'{k}={v}' for k, v in scn.overrides.items()) or 'defaults'}) "
           f"-> {out}", file=sys.stderr)
     bar = ProgressBar()
+    watchers = []
+
+    def start_watch(domain):
+        from arm_bringup.watch import Watcher
+        watchers.append(Watcher(domain).start())
     try:
         compose = scn.settings.get("compose", False)
         if not isinstance(compose, bool):
             raise LaunchError(f"setting 'compose' = {compose!r} is invalid: allowed true or false", 2)
-        result = launch(nodes, out, run_info, progress=bar, compose=compose)
+        result = launch(nodes, out, run_info, progress=None if args.watch else bar, compose=compose,
+                        on_domain=start_watch if args.watch else None)
     except LaunchError as err:
         bar.close()
         print(f"error: {err}", file=sys.stderr)
         return err.exit_code
+    finally:
+        for w in watchers:
+            w.stop()
     bar.close()
     print(f"stack: {result.message} (exit {result.exit_code}, ROS_DOMAIN_ID={result.domain}, "
           f"{result.wall_s:.1f} s)", file=sys.stderr)
@@ -155,7 +166,11 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario setting")
     r.add_argument("--out", help="bag directory to create (default bags/<scenario>_<time>...)")
     r.add_argument("--no-plots", action="store_true")
+    r.add_argument("--watch", action="store_true", help="live view: step rate, errors, currents, driver counters")
     r.set_defaults(func=cmd_run)
+    w = sub.add_parser("watch", help="live view of a running stack in ROS_DOMAIN_ID N")
+    w.add_argument("--domain", type=int, required=True)
+    w.set_defaults(func=lambda a: __import__("arm_bringup.watch", fromlist=["watch_domain"]).watch_domain(a.domain))
     a = sub.add_parser("analyze", help="analyse a recording (bag directory or .mcap)")
     a.add_argument("path")
     a.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"))
@@ -176,6 +191,10 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["bench"]:   # its own options (arm_bringup/bench.py)
+        from arm_bringup.bench import main as bench_main
+        return bench_main(argv[1:])
     args = parser().parse_args(argv)
     return args.func(args)
 

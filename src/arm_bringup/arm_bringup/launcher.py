@@ -96,6 +96,17 @@ class Proc:
     spec: NodeSpec
     popen: subprocess.Popen
     log: Path
+    peak_rss_kb: int = 0
+
+    def sample_memory(self) -> None:
+        """Peak resident memory so far (VmHWM), read while the process lives."""
+        try:
+            for line in open(f"/proc/{self.popen.pid}/status"):
+                if line.startswith("VmHWM:"):
+                    self.peak_rss_kb = max(self.peak_rss_kb, int(line.split()[1]))
+                    return
+        except OSError:
+            pass
 
     @property
     def name(self):
@@ -130,6 +141,7 @@ class LaunchResult:
     wall_s: float
     node_exit_codes: dict = field(default_factory=dict)
     message: str = ""
+    peak_rss_kb: dict = field(default_factory=dict)
 
 
 def node_environment(domain: int) -> dict:
@@ -140,10 +152,11 @@ def node_environment(domain: int) -> dict:
 
 
 def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
-           domain: int | None = None, compose: bool = False) -> LaunchResult:
+           domain: int | None = None, compose: bool = False, on_domain=None) -> LaunchResult:
     """Run the stack to completion. `progress(sim_log)` is called while the simulator runs.
 
     compose=True: the same nodes, parameter files and recording, in one `composed` process.
+    on_domain(domain): called once the run's ROS_DOMAIN_ID is chosen, before any node starts.
     """
     bag_dir = Path(bag_dir)
     if bag_dir.exists():
@@ -152,6 +165,8 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
     (work / "params").mkdir(parents=True, exist_ok=True)
     (work / "logs").mkdir(exist_ok=True)
     lease = DomainLease(domain)
+    if on_domain is not None:
+        on_domain(lease.domain)
     run_info = {**run_info, "ros_domain_id": lease.domain}
     (work / "run_info.json").write_text(json.dumps(run_info, indent=2, default=str))
     recorder = NodeSpec("arm_bringup", "recorder", "recorder",
@@ -187,8 +202,7 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
             start(NodeSpec("arm_bringup", "composed", "composed", {}),
                   [str(find_executable("arm_bringup", "composed")), "--manifest", str(work / "composed.json")])
             code, message = _supervise(procs, procs[0], interrupted, progress)
-            return LaunchResult(code, lease.domain, time.monotonic() - t0,
-                                {p.name: p.popen.returncode for p in procs}, message)
+            return _result(procs, code, message, lease.domain, t0, work)
         sim = procs[-1]
         code, message = _supervise(procs, sim, interrupted, progress)
         for p in procs:
@@ -201,8 +215,7 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
             rec.stop()
         if rec.popen.returncode not in (0, EXIT_INTERRUPTED) and code == 0:
             code, message = 1, f"recorder failed (exit {rec.popen.returncode}):\n{rec.tail()}"
-        return LaunchResult(code, lease.domain, time.monotonic() - t0,
-                            {p.name: p.popen.returncode for p in procs}, message)
+        return _result(procs, code, message, lease.domain, t0, work)
     finally:
         for p in procs:
             p.stop(2.0)
@@ -211,6 +224,14 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
         lease.release()
         if bag_dir.exists():
             shutil.move(str(work), str(bag_dir / "run"))
+
+
+def _result(procs: list[Proc], code: int, message: str, domain: int, t0: float, work: Path) -> LaunchResult:
+    result = LaunchResult(code, domain, time.monotonic() - t0, {p.name: p.popen.returncode for p in procs},
+                          message, {p.name: p.peak_rss_kb for p in procs})
+    (work / "resources.json").write_text(json.dumps({"wall_s": result.wall_s, "peak_rss_kb": result.peak_rss_kb,
+                                                     "exit_codes": result.node_exit_codes}, indent=2))
+    return result
 
 
 def _supervise(procs: list[Proc], sim: Proc, interrupted: list, progress) -> tuple[int, str]:
@@ -234,6 +255,8 @@ def _supervise(procs: list[Proc], sim: Proc, interrupted: list, progress) -> tup
             if rc == 0:
                 return 0, "run complete"
             return rc, f"sim exited with code {rc}:\n{sim.tail()}"
+        for p in procs:
+            p.sample_memory()
         if progress is not None:
             progress(sim.log)
         time.sleep(0.1)

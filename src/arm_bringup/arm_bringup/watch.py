@@ -1,0 +1,139 @@
+"""A live terminal view of a run: `arm run ... --watch`, or `arm watch --domain N` beside a running stack.
+
+A listener node in the run's ROS_DOMAIN_ID (it only subscribes) pairs /joint_states with /arm/reference by
+stamp and shows, a few times a second: simulated time, step rate, the position error of every joint, the
+motor currents and torques, and the driver's counters (rejected, saturated, slew-limited) from /diagnostics.
+"""
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from collections import OrderedDict
+
+REFRESH_S = 0.25
+CLEAR = "\x1b[H\x1b[2J"
+
+
+class LiveState:
+    """What the view shows, updated from messages (plain Python: rendering is testable without ROS)."""
+
+    def __init__(self):
+        self.t = 0.0
+        self.steps = 0
+        self.names: list[str] = []
+        self.position: list[float] = []
+        self.effort: list[float] = []
+        self.errors: dict[str, float] = {}
+        self.references: OrderedDict[int, dict] = OrderedDict()
+        self.driver: dict[str, str] = {}
+        self.sim_message = ""
+        self.started = time.monotonic()
+        self.rate_mark = (time.monotonic(), 0)
+        self.rate = 0.0
+
+    def on_reference(self, stamp: int, names, positions) -> None:
+        self.references[stamp] = dict(zip(names, positions))
+        while len(self.references) > 64:
+            self.references.popitem(last=False)
+
+    def on_state(self, stamp: int, names, position, effort) -> None:
+        self.t, self.steps = stamp * 1e-9, self.steps + 1
+        self.names, self.position, self.effort = list(names), list(position), list(effort)
+        ref = self.references.get(stamp)
+        if ref is not None:
+            self.errors = {n: p - ref[n] for n, p in zip(names, position) if n in ref}
+        now = time.monotonic()
+        if now - self.rate_mark[0] >= 1.0:
+            self.rate = (self.steps - self.rate_mark[1]) / (now - self.rate_mark[0])
+            self.rate_mark = (now, self.steps)
+
+    def on_diagnostic(self, name: str, message: str, values: dict) -> None:
+        if name == "current_driver":
+            self.driver = values
+        elif name == "sim":
+            self.sim_message = message
+
+    def render(self) -> str:
+        lines = [f"arm watch  t = {self.t:9.3f} s   {self.rate:7.0f} steps/s   states seen {self.steps}",
+                 "", f"{'joint':10s} {'position':>14s} {'error (x - ref)':>16s} {'effort [N·m]':>14s}"]
+        for i, n in enumerate(self.names):
+            err = self.errors.get(n)
+            eff = self.effort[i] if i < len(self.effort) else float("nan")
+            lines.append(f"{n:10s} {self.position[i]:14.6g} {'' if err is None else f'{err:16.6g}':>16s} {eff:14.6g}")
+        d = self.driver
+        lines += ["", f"driver: steps {d.get('steps', '-')}  rejected {d.get('rejected', 0)}  saturated "
+                      f"{d.get('saturated', 0)}  slew-limited {d.get('slew_limited', 0)}  malformed "
+                      f"{d.get('malformed', 0)}"]
+        if self.sim_message:
+            lines.append(f"sim: {self.sim_message}")
+        return "\n".join(lines)
+
+
+class Watcher:
+    """Listens in `domain` on a thread of its own; `start()`, then `stop()`."""
+
+    def __init__(self, domain: int, stream=sys.stderr, clear: bool | None = None):
+        self.domain, self.stream = domain, stream
+        self.clear = stream.isatty() if clear is None else clear
+        self.state = LiveState()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def start(self):
+        self._thread.start()
+        return self
+
+    def stop(self):
+        self._stop.set()
+        self._thread.join(timeout=5)
+        self.stream.write(("" if self.clear else "\n") + self.state.render() + "\n")
+        self.stream.flush()
+
+    def _run(self):
+        import rclpy
+        import rclpy.experimental
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import JointState
+        from trajectory_msgs.msg import JointTrajectory
+
+        from arm_common.node_runtime import stamp_ns
+        context = rclpy.context.Context()
+        rclpy.init(context=context, domain_id=self.domain)
+        node = rclpy.create_node("arm_watch", context=context)
+        qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
+        s = self.state
+        node.create_subscription(JointState, "/joint_states",
+                                 lambda m: s.on_state(stamp_ns(m), m.name, m.position, m.effort), qos)
+        node.create_subscription(JointTrajectory, "/arm/reference",
+                                 lambda m: s.on_reference(stamp_ns(m), m.joint_names, m.points[0].positions)
+                                 if m.points else None, qos)
+        node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: [
+            s.on_diagnostic(st.name, st.message, {v.key: v.value for v in st.values}) for st in m.status], 10)
+        executor = rclpy.experimental.EventsExecutor(context=context)
+        executor.add_node(node)
+        last = 0.0
+        try:
+            while not self._stop.is_set():
+                executor.spin_once(timeout_sec=0.05)
+                now = time.monotonic()
+                if now - last >= REFRESH_S:
+                    last = now
+                    self.stream.write((CLEAR if self.clear else "\n") + s.render() + "\n")
+                    self.stream.flush()
+        finally:
+            executor.shutdown()
+            node.destroy_node()
+            rclpy.shutdown(context=context)
+
+
+def watch_domain(domain: int) -> int:
+    """`arm watch --domain N`: until Ctrl-C."""
+    w = Watcher(domain).start()
+    try:
+        while True:
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        w.stop()
+    return 0
