@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -48,3 +49,24 @@ def free_domain():
     lease = DomainLease()
     yield lease.domain
     lease.release()
+
+
+def validate_bag(bag_dir: Path) -> None:
+    """Every recording a test makes must open with rosbags and with our reader, with matching counts."""
+    from rosbags.highlevel import AnyReader
+    from arm_bringup.bag_reader import read_bag
+    ours = read_bag(bag_dir, topics=[])
+    assert not ours.truncated, f"{bag_dir}: {ours.truncation_reason}"
+    meta = yaml.safe_load((bag_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    with AnyReader([bag_dir]) as reader:
+        counted = sum(1 for _ in reader.messages())
+    assert counted == meta["message_count"], f"{bag_dir}: rosbags read {counted}, metadata says {meta['message_count']}"
+
+
+@pytest.fixture(autouse=True)
+def every_recording_is_valid(request, tmp_path):
+    yield
+    if request.node.get_closest_marker("allow_truncated"):
+        return
+    for meta in tmp_path.rglob("metadata.yaml"):
+        validate_bag(meta.parent)
