@@ -12,6 +12,8 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/scenarios", glob("scenarios/*.yaml")),
+        (f"share/{PACKAGE}/launch", glob("launch/*.launch.py") + glob("launch/*.launch.xml")),
+        (f"share/{PACKAGE}/params/flex2-point", glob("params/flex2-point/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -49,3 +49,14 @@ def test_policy_law_carries_the_limit_to_the_plant():
     law = d.compose(fb, np.array([2.0, 3.0]), 1e-3)
     assert law.current_limit == 20.0 and np.array_equal(law.current, [3.0, 4.0])
     assert np.array_equal(law.gain, fb.gain)
+
+
+def test_watchdog_law_is_zero_or_the_last_held_current_without_feedback():
+    d = CurrentDriver(DriverConfig(current_limit=30.0))
+    assert np.array_equal(d.watchdog_law("hold").current, [0.0, 0.0])      # nothing to hold yet
+    fb = MotorLaw(current=np.array([1.0, 2.0]), gain=np.ones((2, 8)), reference=np.ones(8),
+                  reference_rate=np.zeros(8))
+    d.compose(fb, np.array([0.5, 0.5]), 1e-3)
+    hold = d.watchdog_law("hold")
+    assert hold.gain is None and np.array_equal(hold.current, [1.5, 2.5]) and hold.current_limit == 30.0
+    assert np.array_equal(d.watchdog_law("zero").current, [0.0, 0.0])

@@ -70,3 +70,12 @@ def every_recording_is_valid(request, tmp_path):
         return
     for meta in tmp_path.rglob("metadata.yaml"):
         validate_bag(meta.parent)
+
+
+@pytest.fixture
+def run_domain():
+    """A free ROS_DOMAIN_ID handed to a run (ARM_ROS_DOMAIN_ID) that the test also joins, e.g. to inject."""
+    from arm_bringup.launcher import DomainLease
+    lease = DomainLease()
+    lease.release()
+    return lease.domain

@@ -101,7 +101,8 @@ def cmd_run(args) -> int:
         compose = scn.settings.get("compose", False)
         if not isinstance(compose, bool):
             raise LaunchError(f"setting 'compose' = {compose!r} is invalid: allowed true or false", 2)
-        result = launch(nodes, out, run_info, progress=None if args.watch else bar, compose=compose,
+        domain = int(os.environ["ARM_ROS_DOMAIN_ID"]) if os.environ.get("ARM_ROS_DOMAIN_ID") else None
+        result = launch(nodes, out, run_info, progress=None if args.watch else bar, compose=compose, domain=domain,
                         on_domain=start_watch if args.watch else None)
     except LaunchError as err:
         bar.close()

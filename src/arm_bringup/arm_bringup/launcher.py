@@ -28,6 +28,7 @@ DOMAIN_RANGE = range(1, 101)
 LOCK_DIR = Path(os.environ.get("ARM_LOCK_DIR", "/tmp/arm_stack_domains"))
 STOP_TIMEOUT_S = 10.0
 RECORDER_TIMEOUT_S = 60.0
+DEAD_NODE_GRACE_S = 30.0
 EXIT_BAD_PARAMETER = 2
 EXIT_INTERRUPTED = 130
 
@@ -52,8 +53,18 @@ def _domain_port_free(domain: int) -> bool:
 class DomainLease:
     """Holds a ROS_DOMAIN_ID for the length of a run (flock on a file: released even if we are killed)."""
 
-    def __init__(self, preferred: int | None = None):
+    def __init__(self, preferred: int | None = None, exact: bool = False):
+        """exact: that domain or none (a user's explicit choice: other participants may be there on purpose)."""
         LOCK_DIR.mkdir(parents=True, exist_ok=True)
+        if exact:
+            handle = open(LOCK_DIR / f"{preferred}.lock", "w")
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                handle.close()
+                raise LaunchError(f"ROS_DOMAIN_ID {preferred} is in use by another run of ours")
+            self.domain, self._handle = preferred, handle
+            return
         order = list(DOMAIN_RANGE)
         start = (os.getpid() % len(order)) if preferred is None else order.index(preferred)
         for domain in order[start:] + order[:start]:
@@ -164,7 +175,7 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
     work = bag_dir.parent / f".{bag_dir.name}.run"
     (work / "params").mkdir(parents=True, exist_ok=True)
     (work / "logs").mkdir(exist_ok=True)
-    lease = DomainLease(domain)
+    lease = DomainLease(domain, exact=domain is not None)
     if on_domain is not None:
         on_domain(lease.domain)
     run_info = {**run_info, "ros_domain_id": lease.domain}
@@ -203,6 +214,7 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
                   [str(find_executable("arm_bringup", "composed")), "--manifest", str(work / "composed.json")])
             code, message = _supervise(procs, procs[0], interrupted, progress)
             return _result(procs, code, message, lease.domain, t0, work)
+        (work / "pids.json").write_text(json.dumps({p.name: p.popen.pid for p in procs}))
         sim = procs[-1]
         code, message = _supervise(procs, sim, interrupted, progress)
         for p in procs:
@@ -235,7 +247,10 @@ def _result(procs: list[Proc], code: int, message: str, domain: int, t0: float, 
 
 
 def _supervise(procs: list[Proc], sim: Proc, interrupted: list, progress) -> tuple[int, str]:
-    """Wait for the simulator; a node that dies first ends the run and is named."""
+    """Wait for the simulator. A node that rejects its parameters stops the launch; a node that dies
+    mid-run is named, and the run is left to end by itself (the driver's watchdog and the simulator do that)
+    for up to DEAD_NODE_GRACE_S before the launcher stops it."""
+    dead: dict[str, tuple[int, float]] = {}
     while True:
         if interrupted:
             for p in reversed(procs[1:]):
@@ -248,13 +263,16 @@ def _supervise(procs: list[Proc], sim: Proc, interrupted: list, progress) -> tup
                 continue
             if rc == EXIT_BAD_PARAMETER:
                 return EXIT_BAD_PARAMETER, f"node '{p.name}' rejected its parameters:\n{p.tail(5)}"
-            if sim.popen.poll() is None:
-                return 1, f"node '{p.name}' exited with code {rc} before the run ended:\n{p.tail()}"
+            if sim.popen.poll() is None and p.name not in dead:
+                dead[p.name] = (rc, time.monotonic())
+        died = "".join(f"\nnode '{n}' exited with code {rc} before the run ended" for n, (rc, _) in dead.items())
         rc = sim.popen.poll()
         if rc is not None:
-            if rc == 0:
+            if rc == 0 and not dead:
                 return 0, "run complete"
-            return rc, f"sim exited with code {rc}:\n{sim.tail()}"
+            return rc or 1, f"sim exited with code {rc}:\n{sim.tail(3)}{died}"
+        if dead and time.monotonic() - min(t for _, t in dead.values()) > DEAD_NODE_GRACE_S:
+            return 1, f"the run did not end by itself{died}"
         for p in procs:
             p.sample_memory()
         if progress is not None:

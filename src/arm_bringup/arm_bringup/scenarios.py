@@ -30,10 +30,7 @@ class Scenario:
     overrides: dict = field(default_factory=dict)
 
     def with_overrides(self, overrides: dict) -> "Scenario":
-        unknown = sorted(set(overrides) - set(self.settings))
-        if unknown:
-            raise ValueError(f"unknown setting(s) {', '.join(unknown)} for {self.name}; "
-                             f"known: {', '.join(sorted(self.settings))}")
+        """Settings beyond the file's (any parameter of the system's nodes) are checked by its stack."""
         merged = {**self.settings, **overrides}
         return Scenario(self.name, self.system, self.description, merged, self.window, self.source,
                         {**self.overrides, **overrides})

@@ -55,7 +55,8 @@ def flex2_nodes(settings: dict) -> list[NodeSpec]:
     known = {p.name for schema in FLEX2_SCHEMAS for p in schema} | {"controller"}
     unused = sorted(set(settings) - known)
     if unused:
-        raise ParameterError(unused[0], settings[unused[0]], "a setting some node of the flex2 stack uses")
+        raise ParameterError(unused[0], settings[unused[0]],
+                             "a setting of the flex2 stack: " + ", ".join(sorted(known)))
     return nodes
 
 

@@ -4,7 +4,8 @@ Every node of a step waits for a set of inputs carrying the same stamp (e.g. the
 of t_k). `StampJoin` collects them; when the set is complete it hands it over once. An input whose stamp
 was already answered is a duplicate (the simulator re-sent a state): the node re-publishes its cached
 answer instead of computing again, so integral states never advance twice. An input older than the
-newest answered stamp is stale and is counted, never applied.
+newest answered stamp is stale and is counted, never applied; a second copy of an input for a pending
+step is counted and ignored (the first one received is used).
 """
 from __future__ import annotations
 
@@ -34,6 +35,10 @@ class StampJoin:
                 self.counters.add(f"stale_{name}")
                 return "stale", None
         inputs = self.pending.setdefault(stamp, {})
+        if name in inputs:
+            # The first message of an input for a step is the one used: a later copy is a duplicate.
+            self.counters.add(f"duplicate_{name}")
+            return "waiting", None
         inputs[name] = value
         while len(self.pending) > PENDING_LIMIT:
             self.pending.popitem(last=False)

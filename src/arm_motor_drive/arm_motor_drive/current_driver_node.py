@@ -8,6 +8,9 @@ from __future__ import annotations
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from sensor_msgs.msg import JointState
 
+import struct
+import time
+
 import rclpy
 
 from arm_common import messages
@@ -27,7 +30,8 @@ class CurrentDriverNode(LockstepNode):
         self.driver = CurrentDriver(DriverConfig(n_motors=len(self.motors), current_limit=c["current_limit"],
                                                  slew_rate=c["slew_rate"], reject_above=c["reject_above"],
                                                  on_reject=c["on_reject"]))
-        self.join = StampJoin(("feedback", "feedforward") if c["use_feedforward"] else ("feedback",))
+        # The state gates a step: inputs stamped for a step the simulator has not announced wait for it.
+        self.join = StampJoin(("state", "feedback", "feedforward") if c["use_feedforward"] else ("state", "feedback"))
         topic = "/arm/motor_command" if c["command"] == "policy" else "/arm/motor_current"
         self.pub = self.create_publisher(JointState, topic, RUN_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RUN_QOS)
@@ -38,6 +42,51 @@ class CurrentDriverNode(LockstepNode):
                                      lambda m: self.offer("feedforward", m), RUN_QOS)
         self.steps = 0
         self.reported_rejections = 0
+        # Watchdog: the state of a step starts its clock; the stamp is read from the raw CDR header.
+        self.inputs = {"feedback": "/arm/current/feedback", "feedforward": "/arm/current/feedforward"}
+        self.waiting: tuple[int, float] | None = None
+        self.create_subscription(JointState, "/joint_states", self.on_state, RUN_QOS, raw=True)
+        self.create_timer(min(0.05, c["watchdog_s"] / 4), self.on_watchdog)
+
+    def on_state(self, raw: bytes):
+        sec, nsec = struct.unpack_from("<iI", raw, 4)
+        stamp = sec * 1_000_000_000 + nsec
+        fresh = self.join.last_answered is None or stamp > self.join.last_answered
+        if fresh and (self.waiting is None or self.waiting[0] != stamp):   # a re-sent state keeps its clock
+            self.waiting = (stamp, time.monotonic())
+        self.offer("state", None, stamp)
+
+    def on_watchdog(self):
+        if self.waiting is None:
+            return
+        stamp, since = self.waiting
+        if self.join.last_answered is not None and self.join.last_answered >= stamp:
+            self.waiting = None
+            return
+        if time.monotonic() - since < self.cfg["watchdog_s"]:
+            return
+        have = self.join.pending.get(stamp, {})
+        silent = [name for name in self.join.required if name not in have]
+        nodes = sorted({info.node_name for name in silent
+                        for info in self.get_publishers_info_by_topic(self.inputs[name])}) or silent
+        law = self.driver.watchdog_law(self.cfg["watchdog_command"])
+        self.driver.counters.add("watchdog")
+        text = (f"watchdog: no {', '.join(silent)} for t={stamp * 1e-9:.6f} s within {self.cfg['watchdog_s']} s "
+                f"(silent: {', '.join(nodes)}); safe command sent")
+        self.get_logger().error(text)
+        if self.cfg["command"] == "policy":
+            out = messages.law_message(stamp, self.joints, self.motors, law)
+        else:
+            out = messages.joint_state(stamp, self.motors, effort=law.current)
+        # Flag the command so the simulator applies it and ends the run naming the silent node.
+        out.name = list(out.name) + [f"watchdog/{n}" for n in nodes]
+        out.position = list(out.position) + [0.0] * len(nodes)
+        out.velocity = list(out.velocity) + [0.0] * len(nodes)
+        out.effort = list(out.effort) + [0.0] * len(nodes)
+        self.join.answered(stamp, out)
+        self.pub.publish(out)
+        self.waiting = None
+        self.publish_diagnostics(stamp, DiagnosticStatus.ERROR, text)
 
     def decode(self, name, msg):
         if name == "feedforward":
@@ -46,17 +95,17 @@ class CurrentDriverNode(LockstepNode):
             return messages.law_from_message(msg, self.joints, self.motors)
         return MotorLaw(current=messages.currents(msg, self.motors))
 
-    def offer(self, name, msg):
-        stamp = stamp_ns(msg)
+    def offer(self, name, msg, stamp=None):
+        stamp = stamp_ns(msg) if stamp is None else stamp
         try:
-            value = self.decode(name, msg)
+            value = None if name == "state" else self.decode(name, msg)
         except (KeyError, IndexError) as err:
             self.driver.counters.add("malformed")
             self.get_logger().error(f"malformed {name} message at stamp {stamp}: missing {err}")
             value = MotorLaw(current=[float("nan")] * len(self.motors)) if name == "feedback" else \
                 [float("nan")] * len(self.motors)
         status, cached = self.join.add(name, stamp, value)
-        if status == "duplicate" and name == "feedback":
+        if status == "duplicate" and name == "state":
             self.pub.publish(cached)
         if status != "complete":
             return

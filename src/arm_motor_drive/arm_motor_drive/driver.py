@@ -51,6 +51,13 @@ class CurrentDriver:
             return self._last
         return MotorLaw(current=np.zeros(self.config.n_motors), current_limit=self.config.current_limit)
 
+    def watchdog_law(self, mode: str) -> MotorLaw:
+        """The safe command when an input went silent: zero current, or the last held current without its
+        feedback part (a drive holding its output while the supervisor is gone)."""
+        if mode == "hold" and self._last is not None:
+            return MotorLaw(current=self._last.current, current_limit=self.config.current_limit)
+        return MotorLaw(current=np.zeros(self.config.n_motors), current_limit=self.config.current_limit)
+
     def _reject(self, reason: str) -> MotorLaw:
         self.counters.add("rejected")
         self.last_reject_reason = reason

@@ -127,6 +127,7 @@ class SimNode(LockstepNode):
             # The driver never sends these; a command that is not finite must still not reach the plant.
             self.counts["rejected_non_finite"] = self.counts.get("rejected_non_finite", 0) + 1
             return
+        silent = [n.split("/", 1)[1] for n in msg.name if n.startswith("watchdog/")]
         applied = law.current_at(self.x, 0.0)
         self.x = self.plant.step(self.x, law)
         self.k += 1
@@ -138,7 +139,10 @@ class SimNode(LockstepNode):
                                        f"(|x| > {self.cfg['divergence_limit']:g} or not finite)")
             return
         self.publish_state(applied)
-        if self.k >= self.n_steps:
+        if silent:
+            self.finish(EXIT_NO_ANSWER, f"{', '.join(silent)} stopped answering: the driver's watchdog sent the safe "
+                                        f"command for t={(self.k - 1) * self.cfg['Ts']:.6f} s; run ended")
+        elif self.k >= self.n_steps:
             self.finish(0, "run complete")
 
     def finish(self, code: int, message: str):

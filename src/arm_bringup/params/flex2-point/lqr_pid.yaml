@@ -1,0 +1,19 @@
+lqr_pid:
+  ros__parameters:
+    J: 0.0002
+    L1: 0.8
+    L2: 0.8
+    Ts: 0.001
+    b_s: 510.0
+    b_v: 0.02
+    command: policy
+    current_limit: .inf
+    g: 9.8
+    gains: published
+    integral: false
+    k_a: 6.0
+    k_s: 450.0
+    k_t: 0.8
+    m1: 1.0
+    m2: 1.0
+    variant: published

@@ -1,0 +1,3 @@
+recorder:
+  ros__parameters:
+    bag: bags/flex2-point

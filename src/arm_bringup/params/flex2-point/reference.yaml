@@ -1,0 +1,4 @@
+reference:
+  ros__parameters:
+    Ts: 0.001
+    reference: point

@@ -1,0 +1,24 @@
+sim:
+  ros__parameters:
+    J: 0.0002
+    L1: 0.8
+    L2: 0.8
+    Ts: 0.001
+    answer_timeout_s: 10.0
+    b_s: 510.0
+    b_v: 0.02
+    command: policy
+    divergence_limit: 10000.0
+    duration: 20.0
+    g: 9.8
+    k_a: 6.0
+    k_s: 450.0
+    k_t: 0.8
+    m1: 1.0
+    m2: 1.0
+    retransmit_s: 0.5
+    start_timeout_s: 60.0
+    substeps: 10
+    system: flex2
+    variant: published
+    wait_for_nodes: reference,lqr_pid,feedforward,current_driver,recorder
