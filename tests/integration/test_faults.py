@@ -121,3 +121,32 @@ def test_two_runs_at_once_do_not_cross_talk(bags):
         rec = load_recording(bags / f"twin{i}")
         twin = run_flex2(load("flex2-point").with_overrides({"controller": c, "duration": 0.3}).settings)
         assert np.array_equal(rec.x, twin.x)
+
+
+@pytest.mark.allow_truncated
+def test_recorder_killed_bag_readable_by_all_and_reported_truncated(bags):
+    out = bags / "reckill"
+    proc = start_run(out, "duration=4", "controller=pd")
+    work = bags / ".reckill.run"
+    wait_until(lambda: (work / "pids.json").exists() and sim_step(work) > 1000, what="the run to step")
+    os.kill(json.loads((work / "pids.json").read_text())["recorder"], signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 1 and "recorder failed (exit -9); bag reindexed" in stderr
+    # The truncated original as killed: mcap_ros2's streaming reader reads it up to its last chunk.
+    from mcap.stream_reader import StreamReader
+    from mcap.exceptions import EndOfFile
+    from mcap.records import Message
+    n = 0
+    with open(out / "reckill_0.mcap.truncated", "rb") as f:
+        try:
+            for record in StreamReader(f).records:
+                n += isinstance(record, Message)
+        except EndOfFile:
+            pass
+    assert n > 1000
+    # The reindexed bag: rosbags reads all of it, counts match metadata.yaml; arm analyze says truncated.
+    from conftest import validate_bag
+    validate_bag(out)
+    report = json.loads(arm("analyze", str(out), "--json", "--no-plots").stdout)
+    assert report["truncated"] and "reindexed after" in report["truncation_reason"]
+    assert 1000 < report["samples"] < 4001

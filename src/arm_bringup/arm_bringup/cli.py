@@ -152,6 +152,13 @@ def cmd_sweep(args) -> int:
     return 1 if failures else 0
 
 
+def cmd_reindex(args) -> int:
+    from arm_bringup.reindex import reindex
+    reason = reindex(Path(args.path))
+    print(f"{args.path}: " + (f"reindexed (was truncated: {reason})" if reason else "complete, nothing to do"))
+    return 0
+
+
 def cmd_list(args) -> int:
     for scn in scenarios.available():
         keys = ", ".join(f"{k}={v}" for k, v in scn.settings.items())
@@ -186,6 +193,9 @@ def parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", help="directory for the runs and the summary")
     sw.add_argument("--no-plots", action="store_true")
     sw.set_defaults(func=cmd_sweep)
+    ri = sub.add_parser("reindex", help="make a killed recording complete again (rosbags, ros2 bag)")
+    ri.add_argument("path")
+    ri.set_defaults(func=cmd_reindex)
     li = sub.add_parser("list", help="list scenarios")
     li.set_defaults(func=cmd_list)
     return p

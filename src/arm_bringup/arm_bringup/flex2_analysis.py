@@ -90,8 +90,11 @@ def load_recording(path: str | Path) -> Flex2Recording:
             diagnostics.append({"name": s.name, "level": int.from_bytes(s.level, "little")
                                 if isinstance(s.level, bytes) else int(s.level), "message": s.message,
                                 "values": {v.key: v.value for v in s.values}})
+    truncated, reason = bag.truncated, bag.truncation_reason or ""
+    for record in bag.metadata_named("arm_reindex"):     # reindexed after a kill: complete file, lost tail
+        truncated, reason = True, f"reindexed after: {record['truncated']}"
     return Flex2Recording(common / 1e9, x[i_state], x_ref[i_ref], torque[i_state], info, diagnostics, design,
-                          bag.truncated, bag.truncation_reason or "", duplicates, Path(path))
+                          truncated, reason, duplicates, Path(path))
 
 
 def windowed_extremes(t: np.ndarray, e: np.ndarray, window: tuple[float, float]) -> dict:

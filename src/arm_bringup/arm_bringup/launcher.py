@@ -225,8 +225,12 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
             rec.popen.wait(RECORDER_TIMEOUT_S if not interrupted else STOP_TIMEOUT_S)
         except subprocess.TimeoutExpired:
             rec.stop()
-        if rec.popen.returncode not in (0, EXIT_INTERRUPTED) and code == 0:
-            code, message = 1, f"recorder failed (exit {rec.popen.returncode}):\n{rec.tail()}"
+        if rec.popen.returncode not in (0, EXIT_INTERRUPTED):
+            # A killed recorder leaves no MCAP summary: make the bag complete again (kept: the original).
+            from arm_bringup.reindex import reindex
+            lost = reindex(bag_dir) if (bag_dir / f"{bag_dir.name}_0.mcap").exists() else "no recording"
+            code = code or 1
+            message += f"\nrecorder failed (exit {rec.popen.returncode}); bag reindexed: {lost}"
         return _result(procs, code, message, lease.domain, t0, work)
     finally:
         for p in procs:
