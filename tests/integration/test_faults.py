@@ -150,3 +150,55 @@ def test_recorder_killed_bag_readable_by_all_and_reported_truncated(bags):
     report = json.loads(arm("analyze", str(out), "--json", "--no-plots").stdout)
     assert report["truncated"] and "reindexed after" in report["truncation_reason"]
     assert 1000 < report["samples"] < 4001
+
+
+def test_late_and_duplicated_messages_are_ignored_by_stamp(bags, run_domain):
+    """Once the run is past t = 50 ms, a late state and a late command for t = 20 ms and a copy of a
+    current command arrive; the recording must equal the numpy twin, and the sim counts the stale ones."""
+    import threading
+    import rclpy
+    import rclpy.experimental
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from arm_common import messages
+    from arm_common.node_runtime import RUN_QOS
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx, domain_id=run_domain)
+    node = rclpy.create_node("injector", context=ctx)
+    state_pub = node.create_publisher(JointState, "/joint_states", RUN_QOS)
+    cmd_pub = node.create_publisher(JointState, "/arm/motor_current", RUN_QOS)
+    sent = []
+
+    def on_clock(msg):
+        t = msg.clock.sec * 10**9 + msg.clock.nanosec
+        if t >= 50_000_000 and not sent:
+            late = 20_000_000
+            state_pub.publish(messages.joint_state(late, ["link1", "link2", "motor1", "motor2"],
+                                                   [9.0] * 4, [9.0] * 4, [0.0] * 4))
+            cmd_pub.publish(messages.joint_state(late, ["motor1", "motor2"], effort=[1e4, 1e4]))
+            sent.append(t)
+    node.create_subscription(Clock, "/clock", on_clock, RUN_QOS)
+    executor = rclpy.experimental.EventsExecutor(context=ctx)
+    executor.add_node(node)
+    stop = threading.Event()
+    spinner = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
+    spinner.start()
+    try:
+        settings = ["controller=pd", "command=zoh", "Ts=0.001", "duration=0.3", "gains=dlqr", "variant=physical"]
+        args = [a for s in settings for a in ("--set", s)]
+        arm("run", "flex2-point", *args, "--no-plots", "--out", str(bags / "late"),
+            env={"ARM_ROS_DOMAIN_ID": str(run_domain)})
+    finally:
+        stop.set()
+        spinner.join()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+    assert sent, "the injector never saw the run pass 50 ms"
+    report = json.loads((bags / "late" / "report.json").read_text())
+    assert report["counts"]["stale"] >= 1
+    rec = load_recording(bags / "late")
+    twin = run_flex2(load("flex2-point").with_overrides(
+        {"controller": "pd", "command": "zoh", "Ts": 0.001, "duration": 0.3, "gains": "dlqr",
+         "variant": "physical"}).settings)
+    assert np.array_equal(rec.x, twin.x)

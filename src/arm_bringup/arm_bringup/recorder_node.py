@@ -2,8 +2,8 @@
 
 The raw CDR bytes go to disk as received (no re-serialisation: rclpy pads some messages). The run's
 scenario and resolved parameters (the file `run_info` names) are stored as an MCAP metadata record.
-The recording ends when the simulator has reported the end of the run and every publisher of the run
-has left the graph (then the queue is drained), or on SIGINT/SIGTERM; either way the file is closed with
+The recording ends when the simulator has reported the end of the run and every node of the run has left
+the graph (then the queue is drained), or on SIGINT/SIGTERM; either way the file is closed with
 its summary and `metadata.yaml`. Small chunks keep a SIGKILLed recording readable up to its last chunk.
 """
 from __future__ import annotations
@@ -59,9 +59,11 @@ class RecorderNode(LockstepNode):
             from arm_common.node_runtime import NodeStartError
             raise NodeStartError("recorder: parameter 'bag' = '' is invalid: allowed a bag directory path")
         self.writer = BagWriter(Path(c["bag"]), storage_chunk_size=c["chunk_size"])
+        self.run_nodes: set[str] = set()
         if c["run_info"]:
             info = json.loads(Path(c["run_info"]).read_text())
             self.writer.add_metadata("arm_run", {k: json.dumps(v) for k, v in info.items()})
+            self.run_nodes = set(info.get("nodes", {}))
         self.topics = [t for t in c["topics"].split(",") if t]
         for topic in self.topics:
             msg_type = RUN_TOPICS[topic]
@@ -96,7 +98,12 @@ class RecorderNode(LockstepNode):
         self.stop_requested = True
 
     def on_poll(self):
-        publishers_left = self.wait_for_publishers and any(self.count_publishers(t) > 0 for t in self.topics)
+        if not self.wait_for_publishers:
+            publishers_left = False
+        elif self.run_nodes:       # the run's own nodes: another participant publishing must not hold us
+            publishers_left = bool(self.run_nodes & set(self.get_node_names()))
+        else:
+            publishers_left = any(self.count_publishers(t) > 0 for t in self.topics)
         if (self.run_ended and not publishers_left) or self.stop_requested:
             if time.monotonic() - self.last_message > DRAIN_QUIET_S:
                 self.done = True
