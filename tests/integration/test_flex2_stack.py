@@ -111,6 +111,11 @@ def test_node_with_a_bad_parameter_file_exits_2_naming_the_parameter(tmp_path, f
     proc = subprocess.run([str(find_executable("arm_sim", "sim")), "--ros-args", "--params-file", str(typo)],
                           capture_output=True, text=True, timeout=60, env=env)
     assert proc.returncode == 2 and "'Tss'" in proc.stderr
+    garbage = tmp_path / "garbage.yaml"
+    garbage.write_text("sim: [ros__parameters: {Ts: \n")
+    proc = subprocess.run([str(find_executable("arm_sim", "sim")), "--ros-args", "--params-file", str(garbage)],
+                          capture_output=True, text=True, timeout=60, env=env)
+    assert proc.returncode == 2 and "garbage.yaml" in proc.stderr
 
 
 def test_lockstep_result_is_identical_with_a_cpu_hog(bags):
