@@ -8,7 +8,7 @@ report and figures; this module turns their reports into:
   pd), Tables 13–15 (errors across the (m2, L2) sweep per controller), currents of every run, the
   reproduction of every visible published entry, and the published-vs-physical comparison.
 Settings (`--set`): variants=published,physical; compose=true|false; redesign=true|false; any scenario
-setting (passed to every run); implementability=true|false (the zoh study, flex2_implementability).
+setting (passed to every run); implementability=true|false (the zoh study, flex2_implementability; on).
 """
 from __future__ import annotations
 
@@ -68,7 +68,7 @@ class Flex2Study:
     def summarize(self, reports: dict, failures: dict, out_dir: Path, sets: dict | None = None) -> str:
         text = study_markdown(reports, failures)
         (out_dir / "study.json").write_text(json.dumps(study_tables(reports), indent=2, default=float))
-        if _truthy((sets or {}).get("implementability", False)):
+        if _truthy((sets or {}).get("implementability", True)):
             from arm_bringup import flex2_implementability
             flex2_implementability.study(out_dir)
             text += "\n\n" + (out_dir / "implementability.md").read_text()
