@@ -165,7 +165,7 @@ def test_printed_eqs_14_to_16_do_not_invert_eqs_11_to_13_where_they_are_real():
 # --- discrete PID ------------------------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("joint", JOINT_NAMES)
-@pytest.mark.parametrize("controller", ["parallel", "interactive"])
+@pytest.mark.parametrize("controller", ["pid_parallel", "pid_interactive"])
 def test_discrete_pid_loop_matches_the_continuous_closed_loop(joint, controller):
     """Sampled loop (dt = 1 ms, ZOH) vs C G/(1 + C G): the ZOH's half-sample delay makes the gap O(dt).
 
@@ -319,16 +319,16 @@ def test_sampled_lqr_loop_matches_continuous_state_feedback(joint):
 # --- experiment --------------------------------------------------------------------------------------------------
 
 def test_simulate_step_shapes_and_rest_start():
-    t, y, u = simulate_step("joint3", "parallel", 1.0, 0.01)
+    t, y, u = simulate_step("joint3", "pid_parallel", 1.0, 0.01)
     assert t.shape == y.shape == u.shape == (101,)
     assert y[0] == 0.0 and t[-1] == pytest.approx(1.0)
     with pytest.raises(ValueError):
-        simulate_step(4, "parallel", 1.0, 0.01)
+        simulate_step(4, "pid_parallel", 1.0, 0.01)
     with pytest.raises(ValueError):
         make_law("joint1", "fuzzy")
 
 
-@pytest.mark.parametrize("controller", ["parallel", "interactive"])
+@pytest.mark.parametrize("controller", ["pid_parallel", "pid_interactive"])
 def test_pid_forms_cannot_run_on_the_printed_joint2_model(controller):
     """−24.513/s² reverses the sign of the loop: the Table 2 PIDs are unstable on it."""
     gains = FORMS[PID_FORM_OF[controller]](*TABLE2_GAINS["joint2"])

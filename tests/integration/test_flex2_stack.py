@@ -39,7 +39,8 @@ def test_policy_run_records_a_bag_equal_to_the_numpy_twin(bags):
     report = json.loads((out / "report.json").read_text())
     assert report["steps"] == 300 and report["controller"] == "pd_ff"
     assert set(report["errors"]) == {f"e{i}" for i in range(1, 9)}
-    assert report["counts"]["rejected"] == 0 and report["counts"]["stale"] == 0
+    # A state re-sent under load is answered again; the late copy of the answer is stale at the sim.
+    assert report["counts"]["rejected"] == 0 and report["counts"]["stale"] <= report["counts"]["retransmits"]
     assert report["design"]["gains"] == "published"
     assert rec.run_info["settings"]["command"] == "policy"
     # The nodes ran as separate processes: one log per process, the recorder's included.

@@ -119,8 +119,28 @@ class LqrTracker:
         return np.linalg.eigvals(self.a - np.outer(self.b, self.k))
 
 
+# Which k a run uses: the published one, or control.lqr's with the reproducing or the printed weights.
+GAIN_SETS = ("published", "reproducing_weights", "printed_weights")
+
+
+def gain_set(joint: str, which: str = "published") -> np.ndarray:
+    """k (1-D) of `joint` from the gain set `which` (one of ``GAIN_SETS``)."""
+    _check_joint(joint)
+    if which == "published":
+        return np.array(PUBLISHED_GAINS[joint], dtype=float)
+    if which == "reproducing_weights":
+        return lqr_gain(joint, *reproducing_weights(joint))
+    if which == "printed_weights":
+        return lqr_gain(joint, *printed_weights(joint))
+    raise ValueError(f"gain set must be one of {GAIN_SETS}, got {which!r}")
+
+
+def tracker(joint: str, which: str = "published") -> LqrTracker:
+    """The source's LQR on its own design model (the printed A, B of `joint`) with the gain set `which`."""
+    a, b = joint_matrices("printed_state_space", joint)
+    return LqrTracker(gain_set(joint, which), a, b)
+
+
 def published_tracker(joint: str) -> LqrTracker:
     """The source's LQR on its own design model (the printed A, B of `joint`) with the published k."""
-    _check_joint(joint)
-    a, b = joint_matrices("printed_state_space", joint)
-    return LqrTracker(PUBLISHED_GAINS[joint], a, b)
+    return tracker(joint, "published")

@@ -57,7 +57,8 @@ class CurrentDriverNode(LockstepNode):
         self.offer("state", None, stamp)
 
     def on_watchdog(self):
-        if self.waiting is None:
+        # Armed after the first completed step: before it, a silent input is DDS still matching, not a fault.
+        if self.waiting is None or self.join.last_answered is None:
             return
         stamp, since = self.waiting
         if self.join.last_answered is not None and self.join.last_answered >= stamp:

@@ -16,8 +16,9 @@ DRIVER_PARAMETERS = (
           min=0.0, allow_inf=True),
     Param("on_reject", "str", "hold", "what a rejected step gets: the last good command, or zero",
           choices=("hold", "zero")),
-    Param("watchdog_s", "float", 2.0, "an input silent this long after the state of its step: the driver "
-          "sends the safe command for that step, flagged, and names the silent node", "s", min=0.001, max=3600.0),
+    Param("watchdog_s", "float", 5.0, "an input silent this long after the state of its step (armed after "
+          "the first step): the driver sends the safe command for that step, flagged, and names the silent node",
+          "s", min=0.001, max=3600.0),
     Param("watchdog_command", "str", "zero", "the safe command: zero current, or hold the last held current "
           "(without feedback)", choices=("zero", "hold")),
     Param("diagnostics_every", "int", 1000, "publish /diagnostics every this many steps", min=1,

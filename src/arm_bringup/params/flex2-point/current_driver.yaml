@@ -11,4 +11,4 @@ current_driver:
     slew_rate: .inf
     use_feedforward: true
     watchdog_command: zero
-    watchdog_s: 2.0
+    watchdog_s: 5.0

@@ -1,0 +1,63 @@
+"""`rpp_controller`: answers each /joint_states with the motor currents of the same stamp on /arm/current/feedback.
+
+A thin adapter over ``rpp_controller.RppController``: the state and the reference of t_k are paired by stamp,
+the whole plant state is rebuilt from /joint_states (``arm_sim.rpp_plant.state_from_measurement``), and the
+currents u/k_t to hold over [t_k, t_k+1) go to the driver (zoh). A state already answered (the sim re-sent it) is
+answered from the cache, so a PID integral never advances twice. The design (gains, poles, options) is
+published once, latched, on /arm/controller_design.
+"""
+from __future__ import annotations
+
+import json
+
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from trajectory_msgs.msg import JointTrajectory
+
+from arm_common import messages
+from arm_common.lockstep import StampJoin
+from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for, stamp_ns
+from arm_common.parameters import ParameterError
+from arm_control.rpp_controller import RppController
+from arm_control.rpp_parameters import RPP_CONTROLLER_PARAMETERS
+from arm_sim.rpp_model import JOINT_NAMES
+from arm_sim.rpp_plant import MOTOR_NAMES, measured_entries, state_from_measurement
+
+
+class RppControllerNode(LockstepNode):
+    def __init__(self, **node_options):
+        super().__init__("rpp_controller", **node_options)
+        c = self.cfg = declare_parameters(self, RPP_CONTROLLER_PARAMETERS)
+        try:
+            self.controller = RppController(c["controller"], c["model"], k_t=c["k_t"], lqr_gains=c["lqr_gains"],
+                                            effort_limit=c["effort_limit"], n=c["derivative_filter_n"],
+                                            anti_windup=c["anti_windup"])
+        except ParameterError as err:
+            raise NodeStartError(f"rpp_controller: {err}") from err
+        self.entries = measured_entries(self.controller.plant)
+        self.join = StampJoin(("state", "reference"))
+        self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
+        self.design_pub = self.create_publisher(String, "/arm/controller_design", RUN_QOS)
+        design = {**self.controller.design(), "command": "zoh", "Ts": c["Ts"]}
+        self.design_pub.publish(String(data=json.dumps(design)))
+        self.get_logger().info(f"controller={c['controller']} model={c['model']}")
+        self.create_subscription(JointState, "/joint_states", lambda m: self.offer("state", m), RUN_QOS)
+        self.create_subscription(JointTrajectory, "/arm/reference", lambda m: self.offer("reference", m), RUN_QOS)
+
+    def offer(self, name, msg):
+        stamp = stamp_ns(msg)
+        status, value = self.join.add(name, stamp, msg)
+        if status == "duplicate" and name == "state":
+            self.pub.publish(value)
+        if status != "complete":
+            return
+        state = value["state"]
+        x = state_from_measurement(self.entries, state.name, state.position, state.velocity,
+                                   self.controller.plant.n_states)
+        reference = messages.reference_vectors(value["reference"], JOINT_NAMES)[0][0::2]
+        out = messages.joint_state(stamp, MOTOR_NAMES, effort=self.controller.currents(reference, x, self.cfg["Ts"]))
+        self.join.answered(stamp, out)
+        self.pub.publish(out)
+
+
+main = main_for(RppControllerNode)
