@@ -185,23 +185,36 @@ def comparison_text(tables: dict) -> str:
     pub, phy = tables.get("published", {}).get("point"), tables.get("physical", {}).get("point")
     if not pub or not phy:
         return ""
+
     def steady(cell, label):
         c = cell["currents"].get(label)
         return "–" if c is None else f"{abs(c['steady_A'][0]):.4g} / {abs(c['steady_A'][1]):.4g} A"
+
     def err(cell, label, n):
-        return _fmt(cell["errors"].get(label, {}).get(n))
+        return cell["errors"].get(label, {}).get(n, math.nan)
+
+    def deflection(cell, label):       # e5 − e1 = θM1 − θ1 at rest: the spring's static deflection
+        return err(cell, label, "e5") - err(cell, label, "e1")
+
+    from arm_sim.flex2_model import Flex2Params, gravity
+    p = Flex2Params()
+    g_over_ks = gravity(p, math.pi / 3, math.pi / 2)[0] / p.k_s
+    ff_change = 100 * abs(err(phy, "pd_ff", "e1") - err(phy, "pd", "e1")) / abs(err(phy, "pd", "e1"))
     return "\n".join([
         "## Published vs physical model (point case)",
-        f"- Steady motor currents with pd: published {steady(pub, 'pd')}, physical {steady(phy, 'pd')}. "
-        "The printed motor row (−k_s x1) makes each motor hold k_s(θM + θ) — about 942 N·m on joint 1 — "
-        "instead of the gravity torque through the spring; the physical model needs only G/k_t.",
-        f"- Steady-state error e1 with pd: published {err(pub, 'pd', 'e1')}, physical {err(phy, 'pd', 'e1')} rad; "
-        f"e3: {err(pub, 'pd', 'e3')} vs {err(phy, 'pd', 'e3')} rad. With a proportional gain of ~7·10⁵ A/rad, "
-        "the error is the steady current divided by the gain: the published variant's large load is what "
-        "produces the tables' 0.02 rad.",
-        f"- Feedforward: pd_ff e1 published {err(pub, 'pd_ff', 'e1')} (eq 2.50, in units of acceleration: "
-        f"it barely changes the current), physical {err(phy, 'pd_ff', 'e1')} rad (G/k_t carries the whole "
-        "gravity load, so the feedback has almost nothing left to correct).",
-        f"- Integral action: pid_ff e1 published {err(pub, 'pid_ff', 'e1')}, physical {err(phy, 'pid_ff', 'e1')} "
-        "rad: rank K_i = 2, so two combinations of the four position errors are driven to zero, not each.",
+        f"- **Load.** Steady motor currents with pd: published {steady(pub, 'pd')}, physical {steady(phy, 'pd')}. "
+        "The printed motor row (−k_s x1) makes each motor hold k_s(θM + θ), about 942 N·m on joint 1; the "
+        "physical motor holds only the gravity torque, G/k_t.",
+        f"- **Errors.** Nearly the same in both: e1 {_fmt(err(pub, 'pd', 'e1'))} (published) vs "
+        f"{_fmt(err(phy, 'pd', 'e1'))} rad (physical), e3 {_fmt(err(pub, 'pd', 'e3'))} vs {_fmt(err(phy, 'pd', 'e3'))}. "
+        f"They are not made by the load: e5 − e1 = {_fmt(deflection(pub, 'pd'))} / {_fmt(deflection(phy, 'pd'))} rad "
+        f"is the spring's static deflection G1/k_s = {g_over_ks:.5g} rad. The reference puts the motor at the "
+        "link's angle (x̃5 = x̃1), which no rest state can meet, and the LQR, weighting link and motor alike, "
+        "splits the deflection between them: e1 ≈ −e5.",
+        f"- **Feedforward.** It hardly matters here: with the physical G/k_t it changes e1 by {ff_change:.2g} %, and "
+        "eq 2.50 (units of acceleration) about as little. The steady error comes from the reference, not from "
+        "a missing current: K·e is small beside |K|·|e| because e1 ≈ −e5 and K11 ≈ K15. A consistent reference "
+        "(x̃5 = x̃1 + G1/k_s, x̃7 = x̃3 + G2/k_s) would remove it.",
+        f"- **Integral action.** pid_ff e1 is {_fmt(err(pub, 'pid_ff', 'e1'))} / {_fmt(err(phy, 'pid_ff', 'e1'))} rad. "
+        "rank K_i = 2, so only two combinations of the four position errors are driven to zero, not each one.",
     ])
