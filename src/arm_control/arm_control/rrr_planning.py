@@ -42,6 +42,7 @@ so the search is pushed back; a rollout that blows up (singular Jacobian) costs 
 """
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import math
@@ -167,6 +168,12 @@ class PlannedTrajectory:
     def tau_max(self) -> np.ndarray:
         """max |τ_i| per joint [N m]."""
         return torque_metrics(self.tau)[1]
+
+    def index_at(self, t: float) -> int:
+        """The sample nearest to time t, the first before the start and the last after the end (lockstep times
+        fall on the grid, so a reference can hand out the samples themselves, not interpolations)."""
+        dt = self.t[1] - self.t[0] if len(self.t) > 1 else 1.0
+        return int(np.clip(round((float(t) - self.t[0]) / dt), 0, len(self.t) - 1))
 
     def interpolate(self, t):
         """(q, q̇, q̈, τ) at time(s) t by linear interpolation between samples, held outside the time span."""
@@ -329,6 +336,22 @@ def simulate_square(vertex_alphas, params: RrrParams = DEFAULT_PARAMS, *, dt: fl
     return _to_trajectory(t, rollout, 0, meta)
 
 
+def plan(method: str, k: float, alpha_1a: float, later_alphas, params: RrrParams = DEFAULT_PARAMS, *,
+         dt: float = DT, duration: float = PATH_DURATION) -> PlannedTrajectory:
+    """The trajectory of one resolution with every input given: gravity weight k (local methods), initial
+    orientation α_1A [rad] and, for the square methods, the orientations at vertices 2, 3, 4, 1 (end) [rad].
+
+    Calls exactly what ``run_case`` calls for the same inputs, so a reference node that re-plans from its
+    parameters hands out the planner's samples bit for bit.
+    """
+    if method in LOCAL_METHODS:
+        return simulate_local(method, k, alpha_1a, params, dt=dt, duration=duration)
+    if method not in SQUARE_METHODS:
+        raise ValueError(f"method must be one of {LOCAL_METHODS + SQUARE_METHODS}, got {method!r}")
+    vertex_alphas = np.concatenate([[alpha_1a], np.asarray(later_alphas, dtype=float).reshape(4)])
+    return simulate_square(vertex_alphas, params, dt=dt, duration=duration, method=method)
+
+
 # ------------------------------------------------------------------------------------- objectives -----------------
 
 
@@ -483,7 +506,7 @@ class OptimiserSettings:
     """Differential evolution (seeded) then SLSQP.
 
     maxiter: DE generations; popsize: scipy's multiplier of the number of variables, None for about
-    DEFAULT_POPULATION members whatever the dimension (one batched rollout per generation costs ~0.4-0.9 s for
+    ``population`` members whatever the dimension (one batched rollout per generation costs ~0.4-0.9 s for
     20-150 members); strategy: DE strategy; tol: DE's relative convergence tolerance; polish_maxiter: SLSQP
     iterations. "rand1bin" rather than scipy's greedy "best1bin": the local cases' landscape is rugged and its
     best valley (α_1A within ~0.5° of the reachable bound −24.295°) is narrow; with 60 members best1bin often
@@ -492,6 +515,7 @@ class OptimiserSettings:
 
     maxiter: int = 40
     popsize: Optional[int] = None
+    population: int = DEFAULT_POPULATION
     strategy: str = "rand1bin"
     seed: int = 0
     tol: float = 1e-3
@@ -501,7 +525,7 @@ class OptimiserSettings:
     def popsize_for(self, n_vars: int) -> int:
         if self.popsize is not None:
             return int(self.popsize)
-        return max(2, math.ceil(DEFAULT_POPULATION / n_vars))
+        return max(2, math.ceil(self.population / n_vars))
 
 
 def _cache_key(payload: dict) -> str:
@@ -526,16 +550,19 @@ def _cache_store(cache_dir, key, record):
     directory = Path(cache_dir)
     directory.mkdir(parents=True, exist_ok=True)
     path = directory / CACHE_FILE
-    try:
-        table = json.loads(path.read_text()) if path.exists() else {}
-    except (OSError, ValueError):
-        table = {}
-    table[key] = record
-    # Write then rename so a killed run never leaves half a file.
-    handle, tmp = tempfile.mkstemp(dir=directory, prefix=".rrr_cache_", suffix=".json")
-    with os.fdopen(handle, "w") as stream:
-        json.dump(table, stream, indent=1, sort_keys=True)
-    os.replace(tmp, path)
+    # Runs of a sweep store in parallel: the read-modify-write holds a lock so no entry is lost.
+    with open(directory / f".{CACHE_FILE}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            table = json.loads(path.read_text()) if path.exists() else {}
+        except (OSError, ValueError):
+            table = {}
+        table[key] = record
+        # Write then rename so a killed run never leaves half a file.
+        handle, tmp = tempfile.mkstemp(dir=directory, prefix=".rrr_cache_", suffix=".json")
+        with os.fdopen(handle, "w") as stream:
+            json.dump(table, stream, indent=1, sort_keys=True)
+        os.replace(tmp, path)
 
 
 def _minimise(batched_cost, bounds, settings: OptimiserSettings, case_name: str, progress):

@@ -80,10 +80,11 @@ class CurrentDriverNode(LockstepNode):
         else:
             out = messages.joint_state(stamp, self.motors, effort=law.current)
         # Flag the command so the simulator applies it and ends the run naming the silent node.
+        width = len(out.name)
         out.name = list(out.name) + [f"watchdog/{n}" for n in nodes]
-        out.position = list(out.position) + [0.0] * len(nodes)
-        out.velocity = list(out.velocity) + [0.0] * len(nodes)
-        out.effort = list(out.effort) + [0.0] * len(nodes)
+        for field in ("position", "velocity", "effort"):   # keep each array's length rule (full or empty)
+            values = list(getattr(out, field))
+            setattr(out, field, values + [0.0] * len(nodes) if len(values) == width else values)
         self.join.answered(stamp, out)
         self.pub.publish(out)
         self.waiting = None
