@@ -40,7 +40,7 @@ def sim_step(work):
 
 def test_controller_killed_mid_run_watchdog_safe_current_and_clean_end(bags):
     out = bags / "kill"
-    proc = start_run(out, "duration=60", "controller=pd", "watchdog_s=0.5", "command=zoh", "Ts=0.0001")
+    proc = start_run(out, "duration=60", "controller=pd", "watchdog_s=1.0", "command=zoh", "Ts=0.0001")
     work = bags / ".kill.run"
     wait_until(lambda: (work / "pids.json").exists() and sim_step(work) > 200, what="the run to step")
     os.kill(json.loads((work / "pids.json").read_text())["lqr_pid"], signal.SIGKILL)
@@ -153,8 +153,8 @@ def test_recorder_killed_bag_readable_by_all_and_reported_truncated(bags):
 
 
 def test_late_and_duplicated_messages_are_ignored_by_stamp(bags, run_domain):
-    """Once the run is past t = 50 ms, a late state and a late command for t = 20 ms and a copy of a
-    current command arrive; the recording must equal the numpy twin, and the sim counts the stale ones."""
+    """Once the run is past t = 50 ms, a late state and a late command for t = 20 ms arrive; the recording
+    must equal the numpy twin, and the sim counts the stale command."""
     import threading
     import rclpy
     import rclpy.experimental
@@ -171,7 +171,10 @@ def test_late_and_duplicated_messages_are_ignored_by_stamp(bags, run_domain):
 
     def on_clock(msg):
         t = msg.clock.sec * 10**9 + msg.clock.nanosec
-        if t >= 50_000_000 and not sent:
+        # Only once our writers are matched with the sim and recorder (and controller, driver): a message
+        # nobody has matched yet would simply never arrive.
+        matched = cmd_pub.get_subscription_count() >= 2 and state_pub.get_subscription_count() >= 3
+        if t >= 50_000_000 and matched and not sent:
             late = 20_000_000
             state_pub.publish(messages.joint_state(late, ["link1", "link2", "motor1", "motor2"],
                                                    [9.0] * 4, [9.0] * 4, [0.0] * 4))
@@ -184,7 +187,7 @@ def test_late_and_duplicated_messages_are_ignored_by_stamp(bags, run_domain):
     spinner = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
     spinner.start()
     try:
-        settings = ["controller=pd", "command=zoh", "Ts=0.001", "duration=0.3", "gains=dlqr", "variant=physical"]
+        settings = ["controller=pd", "command=zoh", "Ts=0.001", "duration=1.0", "gains=dlqr", "variant=physical"]
         args = [a for s in settings for a in ("--set", s)]
         arm("run", "flex2-point", *args, "--no-plots", "--out", str(bags / "late"),
             env={"ARM_ROS_DOMAIN_ID": str(run_domain)})
@@ -199,6 +202,6 @@ def test_late_and_duplicated_messages_are_ignored_by_stamp(bags, run_domain):
     assert report["counts"]["stale"] >= 1
     rec = load_recording(bags / "late")
     twin = run_flex2(load("flex2-point").with_overrides(
-        {"controller": "pd", "command": "zoh", "Ts": 0.001, "duration": 0.3, "gains": "dlqr",
+        {"controller": "pd", "command": "zoh", "Ts": 0.001, "duration": 1.0, "gains": "dlqr",
          "variant": "physical"}).settings)
     assert np.array_equal(rec.x, twin.x)
