@@ -8,7 +8,6 @@ sample of largest |e_i| in the window.
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,6 +16,7 @@ import numpy as np
 
 from arm_bringup import cdr_arrays
 from arm_bringup.bag_reader import read_bag
+from arm_bringup.recording import RunRecord, run_record
 from arm_sim.flex2_model import JOINT_NAMES
 
 ERROR_READING = "x - x_ref"          # the published tables' sign (the printed definition is x_ref − x)
@@ -78,23 +78,9 @@ def load_recording(path: str | Path) -> Flex2Recording:
     x_ref, _ = _columns(ref_names, rpos[ref_keep], rvel[ref_keep], "/arm/reference") if len(ref_keep) else \
         (np.zeros((0, 8)), None)
     common, i_state, i_ref = np.intersect1d(stamps[keep], ref_stamps[ref_keep], return_indices=True)
-    info = {}
-    for record in bag.metadata_named("arm_run"):
-        info = {k: json.loads(v) for k, v in record.items()}
-    design = None
-    for _, msg in bag.messages.get("/arm/controller_design", []):
-        design = json.loads(msg.data)
-    diagnostics = []
-    for _, msg in bag.messages.get("/diagnostics", []):
-        for s in msg.status:
-            diagnostics.append({"name": s.name, "level": int.from_bytes(s.level, "little")
-                                if isinstance(s.level, bytes) else int(s.level), "message": s.message,
-                                "values": {v.key: v.value for v in s.values}})
-    truncated, reason = bag.truncated, bag.truncation_reason or ""
-    for record in bag.metadata_named("arm_reindex"):     # reindexed after a kill: complete file, lost tail
-        truncated, reason = True, f"reindexed after: {record['truncated']}"
-    return Flex2Recording(common / 1e9, x[i_state], x_ref[i_ref], torque[i_state], info, diagnostics, design,
-                          truncated, reason, duplicates, Path(path))
+    run = run_record(bag)
+    return Flex2Recording(common / 1e9, x[i_state], x_ref[i_ref], torque[i_state], run.run_info, run.diagnostics,
+                          run.design, run.truncated, run.truncation_reason, duplicates, Path(path))
 
 
 def windowed_extremes(t: np.ndarray, e: np.ndarray, window: tuple[float, float]) -> dict:
@@ -108,14 +94,6 @@ def windowed_extremes(t: np.ndarray, e: np.ndarray, window: tuple[float, float])
     i = np.argmax(np.abs(ew), axis=0)
     return {name: {"max_abs": float(abs(ew[i[k], k])), "signed": float(ew[i[k], k])}
             for k, name in enumerate(ERROR_NAMES)}
-
-
-def last_diagnostic_values(diagnostics: list, name: str) -> dict:
-    values = {}
-    for d in diagnostics:
-        if d["name"] == name:
-            values = d["values"]
-    return values
 
 
 def analyse(rec: Flex2Recording, window: tuple[float, float] | None = None, published: dict | None = None) -> dict:
@@ -135,8 +113,8 @@ def analyse(rec: Flex2Recording, window: tuple[float, float] | None = None, publ
     settings = rec.run_info.get("settings", {})
     k_t = float(settings.get("k_t", 0.8))
     current = rec.motor_torque / k_t
-    sim = last_diagnostic_values(rec.diagnostics, "sim")
-    driver = last_diagnostic_values(rec.diagnostics, "current_driver")
+    sim = RunRecord(diagnostics=rec.diagnostics).last_values("sim")
+    driver = RunRecord(diagnostics=rec.diagnostics).last_values("current_driver")
     report = {
         "scenario": rec.run_info.get("scenario", "unknown"),
         "system": "flex2",

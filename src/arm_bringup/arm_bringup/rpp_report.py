@@ -27,6 +27,7 @@ import numpy as np
 
 from arm_bringup import cdr_arrays
 from arm_bringup.bag_reader import read_bag
+from arm_bringup.recording import RunRecord, run_record
 from arm_bringup.sweep import SweepRun
 from arm_control import rpp_lqr
 from arm_control.step_metrics import held_rms, step_metrics
@@ -107,19 +108,9 @@ def load_recording(path: str | Path) -> RppRecording:
     ref_keep = _first_of_each_stamp(ref_stamps)
     r = ref_arrays[0][ref_keep][:, _columns(ref_names, "/arm/reference")]
     common, i_state, i_ref = np.intersect1d(stamps, ref_stamps[ref_keep], return_indices=True)
-    info = {}
-    for record in bag.metadata_named("arm_run"):
-        info = {k: json.loads(v) for k, v in record.items()}
-    design = None
-    for _, msg in bag.messages.get("/arm/controller_design", []):
-        design = json.loads(msg.data)
-    diagnostics = [{"name": s.name, "message": s.message, "values": {v.key: v.value for v in s.values}}
-                   for _, msg in bag.messages.get("/diagnostics", []) for s in msg.status]
-    truncated, reason = bag.truncated, bag.truncation_reason or ""
-    for record in bag.metadata_named("arm_reindex"):  # reindexed after a kill: a complete file, its tail lost
-        truncated, reason = True, f"reindexed after: {record['truncated']}"
-    return RppRecording(common / 1e9, y[i_state], r[i_ref], u[i_state], info, design, diagnostics, truncated,
-                        reason, Path(path))
+    run = run_record(bag)
+    return RppRecording(common / 1e9, y[i_state], r[i_ref], u[i_state], run.run_info, run.design, run.diagnostics,
+                        run.truncated, run.truncation_reason, Path(path))
 
 
 # --- metrics ----------------------------------------------------------------------------------------------------
@@ -182,13 +173,6 @@ def lqr_reproduction() -> dict:
     return out
 
 
-def _last_values(diagnostics: list, name: str) -> dict:
-    values = {}
-    for d in diagnostics:
-        if d["name"] == name:
-            values = d["values"]
-    return values
-
 
 def _jsonable(value):
     """NaN and ±inf → None (null: not reached / unlimited), recursively, so report.json is strict JSON."""
@@ -218,8 +202,8 @@ def analyse(rec: RppRecording, window: tuple[float, float] | None = None) -> dic
         gains = {j: joints[j]["k"] for j in joints}
     else:
         gains = {j: {key: joints[j][key] for key in ("form", "K", "Ti", "Td", "kp", "ki", "kd")} for j in joints}
-    sim = _last_values(rec.diagnostics, "sim")
-    driver = _last_values(rec.diagnostics, "current_driver")
+    sim = RunRecord(diagnostics=rec.diagnostics).last_values("sim")
+    driver = RunRecord(diagnostics=rec.diagnostics).last_values("current_driver")
     report = {
         "scenario": rec.run_info.get("scenario", "unknown"),
         "system": "rpp",

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from arm_bringup.bag_reader import joint_state_arrays, read_bag
+from arm_bringup.recording import RunRecord, run_record
 from arm_bringup.sweep import SweepRun
 from arm_control.rrr_planning import LOCAL_METHODS, TABLE4_CASES, TABLE4_PUBLISHED, square_path, torque_metrics
 from arm_sim.rrr_model import forward_kinematics, joint_positions
@@ -108,9 +109,8 @@ def _rows(stamps_ns, values, wanted) -> np.ndarray:
 
 def load_recording(path) -> RrrRecording:
     bag = read_bag(path, topics=ANALYSED_TOPICS)
-    info = {}
-    for record in bag.metadata_named("arm_run"):
-        info = {k: json.loads(v) for k, v in record.items()}
+    run = run_record(bag)
+    info = run.run_info
     ref_params = info.get("nodes", {}).get("rrr_reference", {})
     ts_ns = int(round(ref_params.get("Ts", 1e-3) * 1e9))
     n = int(round(ref_params.get("duration", 2.0) * 1e9 / ts_ns))
@@ -126,12 +126,8 @@ def load_recording(path) -> RrrRecording:
     k_t = float(info.get("nodes", {}).get("sim", {}).get("k_t", 1.0))
     held = _currents(bag)
     current = np.array([held.get(s, [np.nan] * 3) for s in wanted], dtype=float)
-    diagnostics = []
-    for _, msg in bag.messages.get("/diagnostics", []):
-        for s in msg.status:
-            diagnostics.append({"name": s.name, "message": s.message, "values": {v.key: v.value for v in s.values}})
     return RrrRecording(np.array(wanted) / 1e9, q_ref, qd_ref, qdd_ref, tau, q, qd, k_t * current, n + 1, info,
-                        diagnostics, bag.truncated, bag.truncation_reason or "", Path(path))
+                        run.diagnostics, run.truncated, run.truncation_reason, Path(path))
 
 
 # ----------------------------------------------------------------------------------------- analysis ---------------
@@ -142,14 +138,6 @@ def _metrics(tau: np.ndarray) -> tuple[float, list]:
         return math.nan, [math.nan] * 3
     E, tau_max = torque_metrics(tau)
     return float(E), [float(v) for v in tau_max]
-
-
-def _last(diagnostics: list, name: str) -> dict:
-    values = {}
-    for d in diagnostics:
-        if d["name"] == name:
-            values = d["values"]
-    return values
 
 
 def published_row(case: str, settings: dict) -> dict | None:
@@ -185,8 +173,8 @@ def analyse(rec: RrrRecording, window=None) -> dict:
     vertex_alphas = None
     if method not in LOCAL_METHODS and "later_alphas" in ref:
         vertex_alphas = [math.degrees(a) for a in [ref["alpha_1a"], *ref["later_alphas"]]]
-    sim = _last(rec.diagnostics, "sim")
-    driver = _last(rec.diagnostics, "current_driver")
+    sim = RunRecord(diagnostics=rec.diagnostics).last_values("sim")
+    driver = RunRecord(diagnostics=rec.diagnostics).last_values("current_driver")
     report = {
         "system": "rrr",
         "scenario": rec.run_info.get("scenario", "unknown"),
