@@ -23,3 +23,17 @@ def test_a_newer_complete_stamp_drops_older_incomplete_ones():
     j.add("a", 2, 2)
     assert j.add("b", 2, 2)[0] == "complete"
     assert 1 not in j.pending
+
+
+def test_step_responder_computes_once_and_resends_the_answer_on_a_duplicate_state():
+    from arm_common.lockstep import StepResponder
+    sent, computed = [], []
+
+    def respond(stamp, inputs):
+        computed.append(stamp)
+        return f"answer-{stamp}-{inputs['state']}-{inputs['reference']}"
+    r = StepResponder(("state", "reference"), respond, sent.append)
+    r.offer("reference", 5, "r")
+    r.offer("state", 5, "s")
+    r.offer("state", 5, "s")          # the simulator re-sent the state
+    assert computed == [5] and sent == ["answer-5-s-r", "answer-5-s-r"]

@@ -10,7 +10,7 @@ step is counted and ignored (the first one received is used).
 from __future__ import annotations
 
 from collections import OrderedDict
-from typing import Any
+from typing import Any, Callable
 
 from arm_common.parameters import Counters
 
@@ -52,3 +52,25 @@ class StampJoin:
 
     def answered(self, stamp: int, answer: Any) -> None:
         self.last_answered, self.answer = stamp, answer
+
+
+class StepResponder:
+    """The answering pattern of a controller node: pair a step's inputs, compute once, re-send on duplicates.
+
+    `respond(stamp, inputs) -> message` computes the answer of a complete step; `publish(message)` sends it.
+    A re-sent state (the simulator's retransmission) gets the cached answer again.
+    """
+
+    def __init__(self, required: tuple[str, ...], respond: Callable[[int, dict], Any],
+                 publish: Callable[[Any], None], resend_on: str = "state"):
+        self.join = StampJoin(required)
+        self._respond, self._publish, self._resend_on = respond, publish, resend_on
+
+    def offer(self, name: str, stamp: int, value: Any) -> None:
+        status, got = self.join.add(name, stamp, value)
+        if status == "duplicate" and name == self._resend_on:
+            self._publish(got)
+        elif status == "complete":
+            answer = self._respond(stamp, got)
+            self.join.answered(stamp, answer)
+            self._publish(answer)

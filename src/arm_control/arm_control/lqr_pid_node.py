@@ -13,7 +13,7 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_common import messages
-from arm_common.lockstep import StampJoin
+from arm_common.lockstep import StepResponder
 from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for, stamp_ns
 from arm_control import flex2_gains
 from arm_control.lqr_pid import LqrPid
@@ -30,8 +30,8 @@ class LqrPidNode(LockstepNode):
         params = Flex2Params.from_config(c)
         Ki = flex2_gains.integral_gain(K, *flex2_gains.operating_linearisation(params)) if c["integral"] else None
         self.law = LqrPid(K, Ki, c["current_limit"])
-        self.join = StampJoin(("state", "reference"))
         self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
+        self.responder = StepResponder(("state", "reference"), self.respond, self.pub.publish)
         # The design travels with the run: latched, so the recorder stores it whenever it joins.
         self.design_pub = self.create_publisher(String, "/arm/controller_design", RUN_QOS)
         record = {k: v for k, v in design.items() if k != "K"}
@@ -48,12 +48,9 @@ class LqrPidNode(LockstepNode):
         self.offer("reference", msg)
 
     def offer(self, name, msg):
-        stamp = stamp_ns(msg)
-        status, value = self.join.add(name, stamp, msg)
-        if status == "duplicate" and name == "state":
-            self.pub.publish(value)
-        if status != "complete":
-            return
+        self.responder.offer(name, stamp_ns(msg), msg)
+
+    def respond(self, stamp, value):
         x = messages.state_vector(value["state"], JOINT_NAMES)
         x_ref, rate = messages.reference_vectors(value["reference"], JOINT_NAMES)
         if self.cfg["command"] == "policy":
@@ -61,8 +58,7 @@ class LqrPidNode(LockstepNode):
         else:
             out = messages.joint_state(stamp, MOTOR_NAMES, effort=self.law.current(x, x_ref))
         self.law.integrate(x, x_ref, self.cfg["Ts"])
-        self.join.answered(stamp, out)
-        self.pub.publish(out)
+        return out
 
 
 main = main_for(LqrPidNode)

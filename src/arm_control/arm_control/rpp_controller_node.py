@@ -15,7 +15,7 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_common import messages
-from arm_common.lockstep import StampJoin
+from arm_common.lockstep import StepResponder
 from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for, stamp_ns
 from arm_common.parameters import ParameterError
 from arm_control.rpp_controller import RppController
@@ -35,8 +35,8 @@ class RppControllerNode(LockstepNode):
         except ParameterError as err:
             raise NodeStartError(f"rpp_controller: {err}") from err
         self.entries = measured_entries(self.controller.plant)
-        self.join = StampJoin(("state", "reference"))
         self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
+        self.responder = StepResponder(("state", "reference"), self.respond, self.pub.publish)
         self.design_pub = self.create_publisher(String, "/arm/controller_design", RUN_QOS)
         design = {**self.controller.design(), "command": "zoh", "Ts": c["Ts"]}
         self.design_pub.publish(String(data=json.dumps(design)))
@@ -45,19 +45,14 @@ class RppControllerNode(LockstepNode):
         self.create_subscription(JointTrajectory, "/arm/reference", lambda m: self.offer("reference", m), RUN_QOS)
 
     def offer(self, name, msg):
-        stamp = stamp_ns(msg)
-        status, value = self.join.add(name, stamp, msg)
-        if status == "duplicate" and name == "state":
-            self.pub.publish(value)
-        if status != "complete":
-            return
+        self.responder.offer(name, stamp_ns(msg), msg)
+
+    def respond(self, stamp, value):
         state = value["state"]
         x = state_from_measurement(self.entries, state.name, state.position, state.velocity,
                                    self.controller.plant.n_states)
         reference = messages.reference_vectors(value["reference"], JOINT_NAMES)[0][0::2]
-        out = messages.joint_state(stamp, MOTOR_NAMES, effort=self.controller.currents(reference, x, self.cfg["Ts"]))
-        self.join.answered(stamp, out)
-        self.pub.publish(out)
+        return messages.joint_state(stamp, MOTOR_NAMES, effort=self.controller.currents(reference, x, self.cfg["Ts"]))
 
 
 main = main_for(RppControllerNode)

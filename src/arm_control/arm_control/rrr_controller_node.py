@@ -1,6 +1,6 @@
 """`rrr_controller`: computed torque + PD, answering each /joint_states with the currents of the same stamp.
 
-State and reference of t_k are paired by stamp (StampJoin); the torque τ = M(q)(q̈_ref + K_d ė + K_p e) + c + g
+State and reference of t_k are paired by stamp (StepResponder); the torque τ = M(q)(q̈_ref + K_d ė + K_p e) + c + g
 (`ComputedTorquePD`, the controller's model being the rigid arm) goes out on /arm/current/feedback as the
 motor currents i = τ / k_t (JointState over the motors, effort [A]). A re-sent state is answered from the cache.
 """
@@ -11,7 +11,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_common import messages
-from arm_common.lockstep import StampJoin
+from arm_common.lockstep import StepResponder
 from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for, stamp_ns
 from arm_control.rrr_computed_torque import ComputedTorquePD
 from arm_control.rrr_parameters import RRR_CONTROLLER_PARAMETERS
@@ -32,26 +32,21 @@ class RrrControllerNode(LockstepNode):
         self.k_t = c["k_t"]
         self.get_logger().info(f"computed torque + PD: kp={self.law.kp[0]:.6g}, kd={self.law.kd[0]:.6g}, "
                                f"k_t={self.k_t:g} N m/A")
-        self.join = StampJoin(("state", "reference"))
         self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
+        self.responder = StepResponder(("state", "reference"), self.respond, self.pub.publish)
         self.create_subscription(JointState, "/joint_states", lambda m: self.offer("state", m), RUN_QOS)
         self.create_subscription(JointTrajectory, "/arm/reference", lambda m: self.offer("reference", m), RUN_QOS)
 
     def offer(self, name, msg):
-        stamp = stamp_ns(msg)
-        status, value = self.join.add(name, stamp, msg)
-        if status == "duplicate" and name == "state":
-            self.pub.publish(value)
-        if status != "complete":
-            return
+        self.responder.offer(name, stamp_ns(msg), msg)
+
+    def respond(self, stamp, value):
         q, qd = split(messages.state_vector(value["state"], JOINT_NAMES))
         x_ref, rate = messages.reference_vectors(value["reference"], JOINT_NAMES)
         q_ref, qd_ref = split(x_ref)
         _, qdd_ref = split(rate)
         tau = self.law.torque(q, qd, q_ref, qd_ref, qdd_ref)
-        out = messages.joint_state(stamp, MOTOR_NAMES, effort=tau / self.k_t)
-        self.join.answered(stamp, out)
-        self.pub.publish(out)
+        return messages.joint_state(stamp, MOTOR_NAMES, effort=tau / self.k_t)
 
 
 main = main_for(RrrControllerNode)
