@@ -127,3 +127,28 @@ def main_for(factory: Callable[[], LockstepNode], own_signals: bool = False) -> 
         sys.exit(run_node(factory, args, own_signals))
     main.node_factory = factory   # the composed mode builds the same node in its own process
     return main
+
+
+class ReferenceAheadNode(LockstepNode):
+    """A reference publisher one step ahead of /clock (the trajectory is known in advance).
+
+    When /clock announces t_k it sends the reference of t_{k+1} (and at the first step of t_k too), so the
+    controllers hold it before the state of t_{k+1} arrives: the reference hop leaves the critical path.
+    Subclasses call `start_reference(Ts)` and implement `publish_reference(t_ns)`.
+    """
+
+    def start_reference(self, Ts: float) -> None:
+        from rosgraph_msgs.msg import Clock
+        self._ts_ns = int(round(Ts * 1e9))
+        self._sent_first = False
+        self.create_subscription(Clock, "/clock", self._on_clock, RUN_QOS)
+
+    def publish_reference(self, t_ns: int) -> None:
+        raise NotImplementedError
+
+    def _on_clock(self, msg) -> None:
+        t_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        if not self._sent_first:
+            self.publish_reference(t_ns)
+            self._sent_first = True
+        self.publish_reference(t_ns + self._ts_ns)

@@ -8,36 +8,26 @@ path; stamps pair it with its state, never arrival.
 from __future__ import annotations
 
 import numpy as np
-from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_common import messages
-from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for
+from arm_common.node_runtime import RUN_QOS, ReferenceAheadNode, declare_parameters, main_for
 from arm_control.rpp_parameters import RPP_REFERENCE_PARAMETERS
 from arm_sim.rpp_model import JOINT_NAMES
 
 
-class RppReferenceNode(LockstepNode):
+class RppReferenceNode(ReferenceAheadNode):
     def __init__(self, **node_options):
         super().__init__("rpp_reference", **node_options)
         self.cfg = declare_parameters(self, RPP_REFERENCE_PARAMETERS)
         # (position, velocity) per joint, and its rate: a constant reference.
         self.x_ref = np.tile([self.cfg["step"], 0.0], len(JOINT_NAMES))
         self.rate = np.zeros_like(self.x_ref)
-        self.ts_ns = int(round(self.cfg["Ts"] * 1e9))
-        self.sent_first = False
         self.pub = self.create_publisher(JointTrajectory, "/arm/reference", RUN_QOS)
-        self.create_subscription(Clock, "/clock", self.on_clock, RUN_QOS)
+        self.start_reference(self.cfg["Ts"])
 
-    def publish(self, t_ns: int):
+    def publish_reference(self, t_ns: int):
         self.pub.publish(messages.reference_message(t_ns, JOINT_NAMES, self.x_ref, self.rate))
-
-    def on_clock(self, msg: Clock):
-        t_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
-        if not self.sent_first:
-            self.publish(t_ns)
-            self.sent_first = True
-        self.publish(t_ns + self.ts_ns)
 
 
 main = main_for(RppReferenceNode)
