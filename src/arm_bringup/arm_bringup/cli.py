@@ -160,9 +160,11 @@ def cmd_reindex(args) -> int:
 
 
 def cmd_list(args) -> int:
+    from arm_bringup.sweep import SWEEPS
     for scn in scenarios.available():
         keys = ", ".join(f"{k}={v}" for k, v in scn.settings.items())
         print(f"{scn.name:18s} {scn.description}\n{'':18s} settings: {keys}")
+    print("\nsweeps (arm sweep NAME): " + ", ".join(SWEEPS))
     return 0
 
 
