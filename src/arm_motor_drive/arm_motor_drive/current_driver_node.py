@@ -35,15 +35,12 @@ class CurrentDriverNode(LockstepNode):
         topic = "/arm/motor_command" if c["command"] == "policy" else "/arm/motor_current"
         self.pub = self.create_publisher(JointState, topic, RUN_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RUN_QOS)
-        self.create_subscription(JointState, "/arm/current/feedback",
-                                 lambda m: self.offer("feedback", m), RUN_QOS)
-        if c["use_feedforward"]:
-            self.create_subscription(JointState, "/arm/current/feedforward",
-                                     lambda m: self.offer("feedforward", m), RUN_QOS)
+        self.inputs = {"feedback": "/arm/current/feedback", "feedforward": "/arm/current/feedforward"}
+        for name in (n for n in self.join.required if n != "state"):   # the state comes raw, below
+            self.create_subscription(JointState, self.inputs[name], lambda m, n=name: self.offer(n, m), RUN_QOS)
         self.steps = 0
         self.reported_rejections = 0
         # Watchdog: the state of a step starts its clock; the stamp is read from the raw CDR header.
-        self.inputs = {"feedback": "/arm/current/feedback", "feedforward": "/arm/current/feedforward"}
         self.waiting: tuple[int, float] | None = None
         self.create_subscription(JointState, "/joint_states", self.on_state, RUN_QOS, raw=True)
         self.create_timer(min(0.05, c["watchdog_s"] / 4), self.on_watchdog)
@@ -61,7 +58,7 @@ class CurrentDriverNode(LockstepNode):
         if self.waiting is None or self.join.last_answered is None:
             return
         stamp, since = self.waiting
-        if self.join.last_answered is not None and self.join.last_answered >= stamp:
+        if self.join.last_answered >= stamp:
             self.waiting = None
             return
         if time.monotonic() - since < self.cfg["watchdog_s"]:
@@ -75,10 +72,7 @@ class CurrentDriverNode(LockstepNode):
         text = (f"watchdog: no {', '.join(silent)} for t={stamp * 1e-9:.6f} s within {self.cfg['watchdog_s']} s "
                 f"(silent: {', '.join(nodes)}); safe command sent")
         self.get_logger().error(text)
-        if self.cfg["command"] == "policy":
-            out = messages.law_message(stamp, self.joints, self.motors, law)
-        else:
-            out = messages.joint_state(stamp, self.motors, effort=law.current)
+        out = self.command_message(stamp, law)
         # Flag the command so the simulator applies it and ends the run naming the silent node.
         width = len(out.name)
         out.name = list(out.name) + [f"watchdog/{n}" for n in nodes]
@@ -89,6 +83,12 @@ class CurrentDriverNode(LockstepNode):
         self.pub.publish(out)
         self.waiting = None
         self.publish_diagnostics(stamp, DiagnosticStatus.ERROR, text)
+
+    def command_message(self, stamp, law: MotorLaw):
+        """The command to the sim: the labelled law (policy) or the currents (zoh)."""
+        if self.cfg["command"] == "policy":
+            return messages.law_message(stamp, self.joints, self.motors, law)
+        return messages.joint_state(stamp, self.motors, effort=law.current)
 
     def decode(self, name, msg):
         if name == "feedforward":
@@ -112,10 +112,7 @@ class CurrentDriverNode(LockstepNode):
         if status != "complete":
             return
         law = self.driver.compose(cached["feedback"], cached.get("feedforward"), self.cfg["Ts"])
-        if self.cfg["command"] == "policy":
-            out = messages.law_message(stamp, self.joints, self.motors, law)
-        else:
-            out = messages.joint_state(stamp, self.motors, effort=law.current)
+        out = self.command_message(stamp, law)
         self.join.answered(stamp, out)
         self.pub.publish(out)
         self.steps += 1
