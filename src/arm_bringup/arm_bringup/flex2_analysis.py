@@ -16,7 +16,7 @@ import numpy as np
 
 from arm_bringup import cdr_arrays
 from arm_bringup.bag_reader import read_bag
-from arm_bringup.recording import RunRecord, run_record
+from arm_bringup.recording import last_status_values, run_record
 from arm_sim.flex2_model import JOINT_NAMES
 
 ERROR_READING = "x - x_ref"          # the published tables' sign (the printed definition is x_ref − x)
@@ -113,8 +113,8 @@ def analyse(rec: Flex2Recording, window: tuple[float, float] | None = None, publ
     settings = rec.run_info.get("settings", {})
     k_t = float(settings.get("k_t", 0.8))
     current = rec.motor_torque / k_t
-    sim = RunRecord(diagnostics=rec.diagnostics).last_values("sim")
-    driver = RunRecord(diagnostics=rec.diagnostics).last_values("current_driver")
+    sim = last_status_values(rec.diagnostics, "sim")
+    driver = last_status_values(rec.diagnostics, "current_driver")
     report = {
         "scenario": rec.run_info.get("scenario", "unknown"),
         "system": "flex2",

@@ -14,13 +14,14 @@ class RunRecord:
     truncated: bool = False
     truncation_reason: str = ""
 
-    def last_values(self, status_name: str) -> dict:
-        """The key/values of the last /diagnostics status called `status_name` ({} when none)."""
-        values = {}
-        for d in self.diagnostics:
-            if d["name"] == status_name:
-                values = d["values"]
-        return values
+
+def last_status_values(diagnostics: list, status_name: str) -> dict:
+    """The key/values of the last /diagnostics status called `status_name` ({} when none)."""
+    values = {}
+    for d in diagnostics:
+        if d["name"] == status_name:
+            values = d["values"]
+    return values
 
 
 def run_record(bag) -> RunRecord:

@@ -27,7 +27,7 @@ import numpy as np
 
 from arm_bringup import cdr_arrays
 from arm_bringup.bag_reader import read_bag
-from arm_bringup.recording import RunRecord, run_record
+from arm_bringup.recording import last_status_values, run_record
 from arm_bringup.sweep import SweepRun
 from arm_control import rpp_lqr
 from arm_control.step_metrics import held_rms, step_metrics
@@ -202,8 +202,8 @@ def analyse(rec: RppRecording, window: tuple[float, float] | None = None) -> dic
         gains = {j: joints[j]["k"] for j in joints}
     else:
         gains = {j: {key: joints[j][key] for key in ("form", "K", "Ti", "Td", "kp", "ki", "kd")} for j in joints}
-    sim = RunRecord(diagnostics=rec.diagnostics).last_values("sim")
-    driver = RunRecord(diagnostics=rec.diagnostics).last_values("current_driver")
+    sim = last_status_values(rec.diagnostics, "sim")
+    driver = last_status_values(rec.diagnostics, "current_driver")
     report = {
         "scenario": rec.run_info.get("scenario", "unknown"),
         "system": "rpp",

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from arm_bringup.bag_reader import joint_state_arrays, read_bag
-from arm_bringup.recording import RunRecord, run_record
+from arm_bringup.recording import last_status_values, run_record
 from arm_bringup.sweep import SweepRun
 from arm_control.rrr_planning import LOCAL_METHODS, TABLE4_CASES, TABLE4_PUBLISHED, square_path, torque_metrics
 from arm_sim.rrr_model import forward_kinematics, joint_positions
@@ -173,8 +173,8 @@ def analyse(rec: RrrRecording, window=None) -> dict:
     vertex_alphas = None
     if method not in LOCAL_METHODS and "later_alphas" in ref:
         vertex_alphas = [math.degrees(a) for a in [ref["alpha_1a"], *ref["later_alphas"]]]
-    sim = RunRecord(diagnostics=rec.diagnostics).last_values("sim")
-    driver = RunRecord(diagnostics=rec.diagnostics).last_values("current_driver")
+    sim = last_status_values(rec.diagnostics, "sim")
+    driver = last_status_values(rec.diagnostics, "current_driver")
     report = {
         "system": "rrr",
         "scenario": rec.run_info.get("scenario", "unknown"),
