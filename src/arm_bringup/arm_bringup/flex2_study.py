@@ -16,7 +16,7 @@ import json
 import math
 from pathlib import Path
 
-from arm_bringup.flex2_analysis import ERROR_NAMES, POSITION_ERRORS
+from arm_bringup.flex2_analysis import ERROR_NAMES, POSITION_ERRORS, compare
 from arm_bringup.flex2_published import TABLE3
 from arm_bringup.sweep import SweepRun
 
@@ -115,17 +115,18 @@ def reproduction_rows(reports: dict) -> list[dict]:
     tables = study_tables(reports).get("published", {}).get("point", {}).get("errors", {})
     for controller, published in TABLE3.items():
         ours = tables.get(controller)
+        matched = compare({n: {"signed": v} for n, v in ours.items()}, published) if ours else {}
         for name, value in published.items():
-            mine = None if ours is None else ours[name]
-            rel = None if mine is None else (mine - value) / abs(value)
+            row = matched.get(name, {})
+            rel = row.get("relative_difference")
             note = ""
             if name not in POSITION_ERRORS:
                 note = VELOCITY_NOTE
             elif controller == "pid_ff" and name in ("e5", "e7"):
                 note = PID_NOTE
             rows.append({"table": "3", "controller": controller, "error": name, "published": value,
-                         "ours": mine, "relative_difference": rel, "within_5pct": rel is not None and abs(rel) < 0.05,
-                         "note": note})
+                         "ours": row.get("ours"), "relative_difference": rel,
+                         "within_5pct": rel is not None and abs(rel) < 0.05, "note": note})
     return rows
 
 
