@@ -31,7 +31,7 @@ def test_printed_Q88_does_not_reproduce_K():
 def test_published_gain_is_oriented_to_stabilise_the_variant(variant):
     p = fm.Flex2Params(variant=variant)
     d = fg.design(p, "published")
-    A, B = fm.jacobian(p, fg.POINT_OPERATING_STATE), fm.input_matrix(p)
+    A, B = fg.operating_linearisation(p)
     assert np.linalg.eigvals(A - B @ d["K"]).real.max() < 0
     expected_sign = 1 if variant == "published" else -1
     assert np.array_equal(d["K"], expected_sign * fg.PUBLISHED_K)
@@ -41,14 +41,14 @@ def test_published_gain_is_oriented_to_stabilise_the_variant(variant):
 def test_lqr_design_stabilises_its_linearisation(variant):
     p = fm.Flex2Params(variant=variant)
     d = fg.design(p, "lqr")
-    A, B = fm.jacobian(p, fg.POINT_OPERATING_STATE), fm.input_matrix(p)
+    A, B = fg.operating_linearisation(p)
     assert np.linalg.eigvals(A - B @ d["K"]).real.max() < 0
 
 
 def test_dlqr_design_is_stable_on_the_zoh_model_at_1ms():
     p = fm.Flex2Params(variant="physical")
     d = fg.design(p, "dlqr", Ts=1e-3)
-    A, B = fm.jacobian(p, fg.POINT_OPERATING_STATE), fm.input_matrix(p)
+    A, B = fg.operating_linearisation(p)
     Ad, Bd = fg.zoh_model(A, B, 1e-3)
     assert np.abs(np.linalg.eigvals(Ad - Bd @ d["K"])).max() < 1
 

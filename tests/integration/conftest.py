@@ -79,3 +79,9 @@ def run_domain():
     lease = DomainLease()
     lease.release()
     return lease.domain
+
+
+def assert_refused_before_start(proc, out: Path) -> None:
+    """A launch refused for a bad setting: exit 2, and neither the bag nor the run's work folder exists."""
+    assert proc.returncode == 2, proc.stderr
+    assert not out.exists() and not (out.parent / f".{out.name}.run").exists()

@@ -13,7 +13,7 @@ from arm_bringup.flex2_analysis import load_recording
 from arm_bringup.offline import run_flex2
 from arm_bringup.scenarios import load
 
-from conftest import arm
+from conftest import arm, assert_refused_before_start
 
 SHORT = ["--set", "duration=0.3", "--no-plots"]
 
@@ -93,9 +93,8 @@ def test_zoh_above_the_stability_limit_diverges_detected_and_stopped(bags):
 def test_bad_setting_stops_before_any_process_starts(bags):
     out = bags / "bad"
     proc = arm("run", "flex2-point", "--set", "Ts=-1", "--out", str(out), check=False)
-    assert proc.returncode == 2
+    assert_refused_before_start(proc, out)
     assert "'Ts'" in proc.stderr and "[1e-07, 0.1]" in proc.stderr
-    assert not out.exists() and not (bags / ".bad.run").exists()
 
 
 def test_node_with_a_bad_parameter_file_exits_2_naming_the_parameter(tmp_path, free_domain):

@@ -11,7 +11,7 @@ from arm_bringup.rrr_stack import closed_loop_twin
 from arm_control.rrr_planning import run_case
 from arm_sim.rrr_model import RrrParams, inverse_dynamics
 
-from conftest import arm, validate_bag
+from conftest import arm, assert_refused_before_start, validate_bag
 
 SETTINGS = {"case": "1a", "mass_matrix": "published", "k_t": 0.5}
 
@@ -65,6 +65,5 @@ def test_recording_equals_the_numpy_twin_bit_for_bit(run_1a):
 def test_unreachable_orientation_stops_before_any_process_starts(tmp_path):
     out = tmp_path / "bad"
     proc = arm("run", "rrr-square", "--set", "alpha_1a_deg=-30", "--out", str(out), check=False)
-    assert proc.returncode == 2
+    assert_refused_before_start(proc, out)
     assert "'alpha_1a_deg' = -30" in proc.stderr and "[-24.295, 114.295] deg" in proc.stderr
-    assert not out.exists() and not (tmp_path / ".bad.run").exists()
