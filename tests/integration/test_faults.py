@@ -4,7 +4,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -14,6 +13,7 @@ from arm_bringup.offline import run_flex2
 from arm_bringup.scenarios import load
 
 from conftest import REPO, arm
+from injector import Injector, wait_until
 
 
 def start_run(out, *sets):
@@ -21,13 +21,6 @@ def start_run(out, *sets):
     for s in sets:
         args += ["--set", s]
     return subprocess.Popen(args, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-
-def wait_until(condition, timeout=60.0, what="condition"):
-    deadline = time.monotonic() + timeout
-    while not condition():
-        assert time.monotonic() < deadline, f"timed out waiting for {what}"
-        time.sleep(0.05)
 
 
 def sim_step(work):
@@ -57,44 +50,50 @@ def test_controller_killed_mid_run_watchdog_safe_current_and_clean_end(bags):
     assert any("watchdog" in d["message"] for d in rec.diagnostics if d["name"] == "current_driver")
 
 
-def inject(domain, topic, stamps, make):
-    """Publish injected messages from a process of our own (the test), transient-local like the stack."""
-    import rclpy
-    from arm_common.node_runtime import RUN_QOS
-    from sensor_msgs.msg import JointState
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx, domain_id=domain)
-    node = rclpy.create_node("injector", context=ctx)
-    pub = node.create_publisher(JointState, topic, RUN_QOS)
-    for s in stamps:
-        pub.publish(make(s))
-    return ctx, node, pub
+def start_run_in(domain, out, *sets):
+    """A run in the given ROS_DOMAIN_ID (which the test joins), flex2 pd with a sampled dlqr loop."""
+    args = [sys.executable, "-m", "arm_bringup.cli", "run", "flex2-point", "--no-plots", "--out", str(out)]
+    for s in ("controller=pd", "command=zoh", "Ts=0.001", "gains=dlqr", "variant=physical", *sets):
+        args += ["--set", s]
+    return subprocess.Popen(args, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "ARM_ROS_DOMAIN_ID": str(domain)})
 
 
 def test_nan_and_out_of_range_commands_are_rejected_counted_and_never_reach_the_plant(bags, run_domain):
+    """Bad feedback currents (3 NaN, 2 of 1e12 A) for five steps ahead of the run, sent once the driver
+    listens: they arrive before the controller's own (first copy wins) and must each be rejected."""
     from arm_common import messages
-    free_domain = run_domain
     out = bags / "nan"
-    # Bad feedback for steps 50..52 (NaN) and 53..54 (1e12 A), waiting in the driver before the real ones.
-    bad = {**{50 + i: float("nan") for i in range(3)}, 53: 1e12, 54: 1e12}
-    ctx, node, pub = inject(free_domain, "/arm/current/feedback", [k * 1_000_000 for k in bad],
-                            lambda s: messages.joint_state(s, ["motor1", "motor2"], effort=[bad[s // 1_000_000]] * 2))
+    injector = Injector(run_domain, ["/arm/current/feedback"])
+    ahead = 100                                  # steps: far more than one hop's delivery time
+    bad_values = [float("nan")] * 3 + [1e12] * 2
+    sent = []
+
+    def on_clock(t_ns):
+        if not sent and injector.matched("/arm/current/feedback", "current_driver", "recorder"):
+            first = t_ns // 1_000_000 + ahead
+            for i, value in enumerate(bad_values):
+                injector.publish("/arm/current/feedback", messages.joint_state(
+                    (first + i) * 1_000_000, ["motor1", "motor2"], effort=[value] * 2))
+            sent.append(first)
+    injector.on_clock = on_clock
     try:
-        proc = arm("run", "flex2-point", "--set", "controller=pd", "--set", "command=zoh", "--set", "Ts=0.001",
-                   "--set", "duration=0.2", "--set", "gains=dlqr", "--set", "variant=physical", "--no-plots",
-                   "--out", str(out), env={"ARM_ROS_DOMAIN_ID": str(free_domain)})
+        proc = start_run_in(run_domain, out, "duration=1.0")
+        stdout, stderr = proc.communicate(timeout=300)
     finally:
-        node.destroy_node()
-        rclpy_shutdown(ctx)
+        injector.close()
+    assert proc.returncode == 0, stderr
+    assert sent and sent[0] + len(bad_values) < 1000, f"injected at step {sent}: too late for a 1000-step run"
     report = json.loads((out / "report.json").read_text())
-    assert report["counts"]["rejected"] == 5 and report["sim_exit_code"] == 0
+    assert report["counts"]["rejected"] == len(bad_values)
     rec = load_recording(out)
     assert np.all(np.isfinite(rec.x)) and np.all(np.abs(rec.motor_torque) < 1e6)
-
-
-def rclpy_shutdown(ctx):
-    import rclpy
-    rclpy.shutdown(context=ctx)
+    # The driver held its last accepted current over the rejected steps (on_reject=hold). The state at
+    # step k+1 carries the current applied over step k.
+    first = sent[0]
+    held = rec.motor_torque[first]
+    assert np.all(rec.motor_torque[first + 1:first + 1 + len(bad_values)] == held)
+    assert np.any(rec.motor_torque[first + 1 + len(bad_values)] != held)
 
 
 def test_sigint_to_the_launcher_stops_every_node_and_closes_the_bag(bags):
@@ -131,7 +130,7 @@ def test_recorder_killed_bag_readable_by_all_and_reported_truncated(bags):
     wait_until(lambda: (work / "pids.json").exists() and sim_step(work) > 1000, what="the run to step")
     os.kill(json.loads((work / "pids.json").read_text())["recorder"], signal.SIGKILL)
     stdout, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 1 and "recorder failed (exit -9); bag reindexed" in stderr
+    assert proc.returncode == 1 and "recorder failed (exit -9); bag reindexed" in stderr, stderr
     # The truncated original as killed: mcap_ros2's streaming reader reads it up to its last chunk.
     from mcap.stream_reader import StreamReader
     from mcap.exceptions import EndOfFile
@@ -155,48 +154,27 @@ def test_recorder_killed_bag_readable_by_all_and_reported_truncated(bags):
 def test_late_and_duplicated_messages_are_ignored_by_stamp(bags, run_domain):
     """Once the run is past t = 50 ms, a late state and a late command for t = 20 ms arrive; the recording
     must equal the numpy twin, and the sim counts the stale command."""
-    import threading
-    import rclpy
-    import rclpy.experimental
-    from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
     from arm_common import messages
-    from arm_common.node_runtime import RUN_QOS
-    ctx = rclpy.context.Context()
-    rclpy.init(context=ctx, domain_id=run_domain)
-    node = rclpy.create_node("injector", context=ctx)
-    state_pub = node.create_publisher(JointState, "/joint_states", RUN_QOS)
-    cmd_pub = node.create_publisher(JointState, "/arm/motor_current", RUN_QOS)
+    injector = Injector(run_domain, ["/joint_states", "/arm/motor_current"])
     sent = []
 
-    def on_clock(msg):
-        t = msg.clock.sec * 10**9 + msg.clock.nanosec
-        # Only once our writers are matched with the sim and recorder (and controller, driver): a message
-        # nobody has matched yet would simply never arrive.
-        matched = cmd_pub.get_subscription_count() >= 2 and state_pub.get_subscription_count() >= 3
-        if t >= 50_000_000 and matched and not sent:
+    def on_clock(t_ns):
+        matched = (injector.matched("/arm/motor_current", "sim", "recorder")
+                   and injector.matched("/joint_states", "lqr_pid", "current_driver", "recorder"))
+        if t_ns >= 50_000_000 and matched and not sent:
             late = 20_000_000
-            state_pub.publish(messages.joint_state(late, ["link1", "link2", "motor1", "motor2"],
-                                                   [9.0] * 4, [9.0] * 4, [0.0] * 4))
-            cmd_pub.publish(messages.joint_state(late, ["motor1", "motor2"], effort=[1e4, 1e4]))
-            sent.append(t)
-    node.create_subscription(Clock, "/clock", on_clock, RUN_QOS)
-    executor = rclpy.experimental.EventsExecutor(context=ctx)
-    executor.add_node(node)
-    stop = threading.Event()
-    spinner = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
-    spinner.start()
+            injector.publish("/joint_states", messages.joint_state(
+                late, ["link1", "link2", "motor1", "motor2"], [9.0] * 4, [9.0] * 4, [0.0] * 4))
+            injector.publish("/arm/motor_current", messages.joint_state(late, ["motor1", "motor2"],
+                                                                        effort=[1e4, 1e4]))
+            sent.append(t_ns)
+    injector.on_clock = on_clock
     try:
-        settings = ["controller=pd", "command=zoh", "Ts=0.001", "duration=1.0", "gains=dlqr", "variant=physical"]
-        args = [a for s in settings for a in ("--set", s)]
-        arm("run", "flex2-point", *args, "--no-plots", "--out", str(bags / "late"),
-            env={"ARM_ROS_DOMAIN_ID": str(run_domain)})
+        proc = start_run_in(run_domain, bags / "late", "duration=1.0")
+        stdout, stderr = proc.communicate(timeout=300)
     finally:
-        stop.set()
-        spinner.join()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
+        injector.close()
+    assert proc.returncode == 0, stderr
     assert sent, "the injector never saw the run pass 50 ms"
     report = json.loads((bags / "late" / "report.json").read_text())
     assert report["counts"]["stale"] >= 1
