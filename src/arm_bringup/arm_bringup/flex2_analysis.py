@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from arm_bringup import cdr_arrays
+from arm_bringup import cdr_arrays, drive_analysis, loop_timing_analysis
 from arm_bringup.bag_reader import read_bag
 from arm_bringup.recording import last_status_values, run_record
 from arm_sim.flex2_model import JOINT_NAMES
@@ -38,6 +38,8 @@ class Flex2Recording:
     truncation_reason: str
     duplicates: int
     path: Path = field(default=Path("."))
+    drive: drive_analysis.DriveTrace | None = None   # mode=electrical|switching: the drive's own series
+    loop: loop_timing_analysis.LoopTrace | None = None   # clock=realtime: each step's timing
 
     @property
     def errors(self) -> np.ndarray:
@@ -64,7 +66,7 @@ def _unique_by_stamp(stamps: np.ndarray):
 
 def load_recording(path: str | Path) -> Flex2Recording:
     bag = read_bag(path, topics=("/diagnostics", "/arm/controller_design"),
-                   raw_topics=("/joint_states", "/arm/reference"))
+                   raw_topics=("/joint_states", "/arm/reference", "/arm/drive", "/arm/loop_timing"))
     raw_states = [data for _, data in bag.raw.get("/joint_states", [])]
     if not raw_states:
         raise ValueError(f"{path}: no /joint_states in the recording")
@@ -79,8 +81,11 @@ def load_recording(path: str | Path) -> Flex2Recording:
         (np.zeros((0, 8)), None)
     common, i_state, i_ref = np.intersect1d(stamps[keep], ref_stamps[ref_keep], return_indices=True)
     run = run_record(bag)
+    drive = drive_analysis.drive_trace([data for _, data in bag.raw.get("/arm/drive", [])],
+                                       float(stamps[keep][-1]) / 1e9)
+    loop = loop_timing_analysis.loop_trace([data for _, data in bag.raw.get("/arm/loop_timing", [])])
     return Flex2Recording(common / 1e9, x[i_state], x_ref[i_ref], torque[i_state], run.run_info, run.diagnostics,
-                          run.design, run.truncated, run.truncation_reason, duplicates, Path(path))
+                          run.design, run.truncated, run.truncation_reason, duplicates, Path(path), drive, loop)
 
 
 def windowed_extremes(t: np.ndarray, e: np.ndarray, window: tuple[float, float]) -> dict:
@@ -146,9 +151,36 @@ def analyse(rec: Flex2Recording, window: tuple[float, float] | None = None, publ
         "design": rec.design,
         "samples": int(len(rec.t)),
     }
+    position = [ERROR_NAMES.index(n) for n in POSITION_ERRORS]
+    report["whole_run"] = {   # the transient, where a drive's limits show
+        "peak_abs": {ERROR_NAMES[c]: float(np.max(np.abs(rec.errors[:, c]))) for c in position},
+        "rms": {ERROR_NAMES[c]: float(np.sqrt(np.mean(rec.errors[:, c] ** 2))) for c in position},
+    }
+    if rec.drive is not None:
+        report["drive"] = drive_analysis.drive_report(rec.drive, float(settings.get("Ts", 1e-3)),
+                                                      float(settings.get("current_limit", math.inf)))
+    if rec.loop is not None:
+        report["realtime"] = loop_timing_analysis.timing_report(rec.loop, float(settings.get("Ts", 1e-3)),
+                                                                rec.diagnostics)
+        report["realtime"]["lockstep"] = lockstep_comparison(settings, errors, window)
     if published and not window_note:
         report["published"] = compare(errors, published)
     return report
+
+
+def lockstep_comparison(settings: dict, errors: dict, window) -> dict | None:
+    """A real-time run's window errors beside the deterministic run of its settings (the numpy twin, which
+    equals the lockstep stack bit for bit)."""
+    from arm_bringup.offline import run_flex2
+    try:
+        twin = run_flex2(settings)
+    except (KeyError, ValueError):
+        return None
+    if twin.diverged_at is not None or twin.t[-1] < window[0]:
+        return None
+    ours = windowed_extremes(twin.t, ERROR_SIGN * (twin.x - twin.x_ref), window)
+    return {e: {"realtime": errors[e]["signed"], "lockstep": ours[e]["signed"],
+                "difference": errors[e]["signed"] - ours[e]["signed"]} for e in POSITION_ERRORS}
 
 
 def compare(errors: dict, published: dict) -> dict:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from arm_bringup import flex2_analysis
+from arm_bringup import drive_analysis, flex2_analysis, loop_timing_analysis
 from arm_bringup.flex2_analysis import ERROR_NAMES, POSITION_ERRORS, Flex2Recording
 from arm_bringup.flex2_published import published_for
 
@@ -22,6 +22,11 @@ def error_table(report: dict) -> str:
         else:
             rows.append(f"| {name} | {ours:.6g} | – | – |")
     return "\n".join(rows)
+
+
+def whole_run_line(whole: dict) -> str:
+    return ("Over the whole run: peak |e| " + ", ".join(f"{k} {v:.4g}" for k, v in whole["peak_abs"].items())
+            + "; RMS " + ", ".join(f"{k} {v:.4g}" for k, v in whole["rms"].items()) + ".")
 
 
 def markdown(report: dict) -> str:
@@ -43,6 +48,10 @@ def markdown(report: dict) -> str:
         f"{report['currents']['peak_abs_A'][1]:.4g} A, at the end {report['currents']['steady_A'][0]:.4g} / "
         f"{report['currents']['steady_A'][1]:.4g} A.",
         "",
+        *([whole_run_line(report["whole_run"]), ""] if "whole_run" in report else []),
+        *([drive_analysis.markdown(report["drive"], s), ""] if "drive" in report else []),
+        *([loop_timing_analysis.markdown(report["realtime"], report["realtime"].get("lockstep")), ""]
+          if "realtime" in report else []),
         f"Run: {report['steps']} steps, {report['wall_s']:.2f} s wall ({report['steps_per_s']:.0f} steps/s); "
         f"rejected {report['counts']['rejected']}, stale {report['counts']['stale']}, "
         f"retransmits {report['counts']['retransmits']}; sim: {report['sim_message']}"
@@ -99,6 +108,9 @@ def plots(rec: Flex2Recording, report: dict, out_dir: Path) -> dict:
     a2.grid(True, alpha=0.3)
     _save(fig, [a1, a2], out_dir / "angles_currents.png", data)
     plt.close(fig)
+    if rec.drive is not None:
+        drive_analysis.plot(rec.drive, float(report["settings"].get("Ts", 1e-3)), title, out_dir / "drive.png",
+                            lambda f, axes, path: _save(f, axes, path, data))
     return data
 
 

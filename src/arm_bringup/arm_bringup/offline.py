@@ -15,6 +15,8 @@ from arm_control.gravity_feedforward import feedforward_current
 from arm_control.lqr_pid import LqrPid
 from arm_control.references import reference
 from arm_motor_drive.driver import CurrentDriver, DriverConfig
+from arm_motor_drive.electrical import drive_from_config
+from arm_motor_drive.parameters import DRIVER_PARAMETERS
 from arm_sim.flex2_model import Flex2Params, Flex2Plant
 
 
@@ -39,6 +41,9 @@ def run_flex2(settings: dict, divergence_limit: float = 1e4) -> OfflineRun:
         Ki = flex2_gains.integral_gain(K, *flex2_gains.operating_linearisation(params))
     law = LqrPid(K, Ki, s["current_limit"])
     driver = CurrentDriver(DriverConfig(n_motors=2, current_limit=s["current_limit"]))
+    drive_config = {p.name: s.get(p.name, p.default) for p in DRIVER_PARAMETERS}
+    drive_config["k_b"] = s.get("k_b", params.k_t)
+    drive = drive_from_config(drive_config, 2)
     with_ff = controller in ("pd_ff", "pid_ff")
     ts_ns = int(round(s["Ts"] * 1e9))
     n = int(round(s["duration"] / s["Ts"]))
@@ -56,6 +61,8 @@ def run_flex2(settings: dict, divergence_limit: float = 1e4) -> OfflineRun:
         ff = feedforward_current(params, s["feedforward"], x_ref) if with_ff else None
         law.integrate(x, x_ref, s["Ts"])
         cmd = driver.compose(fb, ff, s["Ts"])
+        if drive is not None:     # the armature's mean current over the step, motor velocities held
+            cmd = MotorLaw(current=drive.run(cmd.current, x[[5, 7]]).i_mean, current_limit=cmd.current_limit)
         currents.append(cmd.current_at(x, 0.0))
         x = plant.step(x, cmd)
         xs.append(x)

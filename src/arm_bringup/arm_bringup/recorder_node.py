@@ -32,6 +32,8 @@ RUN_TOPICS = {
     "/arm/current/feedforward": JointState,
     "/arm/motor_current": JointState,
     "/arm/motor_command": JointState,
+    "/arm/drive": JointState,
+    "/arm/loop_timing": JointState,
     "/arm/controller_design": String,
     "/diagnostics": DiagnosticArray,
 }

@@ -9,7 +9,7 @@ exact for a held input. `model: design` runs each controller on the model the so
 """
 from __future__ import annotations
 
-from arm_bringup.stacks import NodeSpec
+from arm_bringup.stacks import NodeSpec, require_ideal_drive
 from arm_common.parameters import ParameterError
 from arm_control.rpp_controller import DESIGN_MODEL, check_model
 from arm_control.rpp_parameters import RPP_CONTROLLER_PARAMETERS, RPP_REFERENCE_PARAMETERS
@@ -37,6 +37,7 @@ def rpp_nodes(settings: dict) -> list[NodeSpec]:
     if unused:
         raise ParameterError(unused[0], settings[unused[0]],
                              "a setting of the rpp stack: " + ", ".join(sorted(SETTABLE)))
+    require_ideal_drive("rpp", settings)
     s = dict(settings)
     controller = s.get("controller", DEFAULT_CONTROLLER)
     if s.get("model", "design") == "design":

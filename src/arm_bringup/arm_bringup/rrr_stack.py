@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from arm_bringup.stacks import require_ideal_drive
 from arm_common.motor_law import MotorLaw
 from arm_common.parameters import Param, ParameterError, check
 from arm_control.rrr_computed_torque import ComputedTorquePD
@@ -164,6 +165,7 @@ def rrr_nodes(settings: dict) -> list:
     unused = sorted(set(s) - known)
     if unused:
         raise ParameterError(unused[0], s[unused[0]], "a setting of the rrr stack: " + ", ".join(sorted(known)))
+    require_ideal_drive("rrr", s)
     result = plan_case(s)
     planning = _planning_settings(s)
     print(f"rrr {result.name}: {result.case.method}, {describe_result(result)}"

@@ -31,6 +31,13 @@ def _pick(schema, settings: dict) -> dict:
     return {k: v for k, v in settings.items() if k in names}
 
 
+def require_ideal_drive(system: str, settings: dict) -> None:
+    """The electrical drive models flex2's DC motors; the other arms take their currents as ideal."""
+    mode = settings.get("mode", "ideal")
+    if mode != "ideal":
+        raise ParameterError("mode", mode, f"'ideal' for {system} (the electrical drive is modelled for flex2)")
+
+
 def flex2_nodes(settings: dict) -> list[NodeSpec]:
     s = dict(settings)
     controller = s.pop("controller")
@@ -47,6 +54,11 @@ def flex2_nodes(settings: dict) -> list[NodeSpec]:
                               FEEDFORWARD_PARAMETERS))
     driver = _pick(DRIVER_PARAMETERS, s)
     driver["use_feedforward"] = with_ff
+    if driver.get("mode", "ideal") != "ideal" and s.get("command", "policy") != "zoh":
+        raise ParameterError("mode", driver["mode"], "'ideal' with command=policy (the electrical drive is a "
+                             "sampled current loop: use command=zoh)")
+    # The back-EMF constant of the motor the plant models (k_b = k_t in SI) unless given.
+    driver.setdefault("k_b", s.get("k_t", next(p.default for p in SIM_PARAMETERS if p.name == "k_t")))
     nodes.append(NodeSpec("arm_motor_drive", "current_driver", "current_driver", driver, DRIVER_PARAMETERS))
     sim = _pick(SIM_PARAMETERS, s)
     sim["system"] = "flex2"

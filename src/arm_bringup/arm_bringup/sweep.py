@@ -20,6 +20,7 @@ from pathlib import Path
 
 SWEEPS = {
     "flex2-thesis": "arm_bringup.flex2_study:SWEEP",
+    "flex2-drive": "arm_bringup.flex2_drive_study:SWEEP",
     "rpp-compare": "arm_bringup.rpp_report:SWEEP",
     "rrr-table4": "arm_bringup.rrr_report:SWEEP",
 }

@@ -14,7 +14,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from arm_common import messages
 from arm_common.lockstep import StepResponder
-from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for, stamp_ns
+from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for, stamp_ns
 from arm_control import flex2_gains
 from arm_control.lqr_pid import LqrPid
 from arm_control.parameters import LQR_PID_PARAMETERS
@@ -28,7 +28,11 @@ class LqrPidNode(LockstepNode):
         design = flex2_gains.design(Flex2Params.from_config(c), c["gains"], c["Ts"])
         K = design["K"]
         params = Flex2Params.from_config(c)
-        Ki = flex2_gains.integral_gain(K, *flex2_gains.operating_linearisation(params)) if c["integral"] else None
+        try:
+            Ki = flex2_gains.integral_gain(K, *flex2_gains.operating_linearisation(params)) if c["integral"] else None
+        except ValueError as err:   # the published K_i does not fit every K
+            raise NodeStartError(f"lqr_pid: parameter 'gains' = {c['gains']!r} with integral action: {err} "
+                                 "(the published K_i belongs to the published K)") from err
         self.law = LqrPid(K, Ki, c["current_limit"])
         self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
         self.responder = StepResponder(("state", "reference"), self.respond, self.pub.publish)

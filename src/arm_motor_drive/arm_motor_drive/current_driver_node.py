@@ -2,6 +2,11 @@
 
 zoh → /arm/motor_current (JointState, effort = current [A]); policy → /arm/motor_command (the labelled law
 of `arm_common.messages`). Rejections, saturation and slew limiting are counted on /diagnostics.
+
+mode=electrical|switching (zoh only): the composed current is the reference of a PI current loop driving
+each armature through the chopper (`arm_motor_drive.electrical`), with the motor velocity of the step's
+state; the sim gets the armature's mean current over the period, and /arm/drive carries, per motor,
+``i_ref/ i_mean/ i_end/ v_mean/ v_saturated_s/ energy_j/ copper_j`` (labelled entries, values in effort).
 """
 from __future__ import annotations
 
@@ -11,14 +16,20 @@ from sensor_msgs.msg import JointState
 import struct
 import time
 
+import numpy as np
 import rclpy
 
 from arm_common import messages
 from arm_common.lockstep import StampJoin
 from arm_common.motor_law import MotorLaw
-from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for, set_stamp, stamp_ns
+from arm_common.node_runtime import (RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for,
+                                     set_stamp, stamp_ns)
 from arm_motor_drive.driver import CurrentDriver, DriverConfig
+from arm_motor_drive.electrical import ElectricalDrive, drive_from_config
 from arm_motor_drive.parameters import DRIVER_PARAMETERS
+
+
+DRIVE_QUANTITIES = ("i_ref", "i_mean", "i_end", "v_mean", "v_saturated_s", "energy_j", "copper_j")
 
 
 class CurrentDriverNode(LockstepNode):
@@ -35,6 +46,10 @@ class CurrentDriverNode(LockstepNode):
         topic = "/arm/motor_command" if c["command"] == "policy" else "/arm/motor_current"
         self.pub = self.create_publisher(JointState, topic, RUN_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RUN_QOS)
+        self.drive = self.electrical_drive(c)
+        if self.drive is not None:
+            self.drive_pub = self.create_publisher(JointState, "/arm/drive", RUN_QOS)
+            self.drive_names = [f"{q}/{m}" for q in DRIVE_QUANTITIES for m in self.motors]
         self.inputs = {"feedback": "/arm/current/feedback", "feedforward": "/arm/current/feedforward"}
         for name in (n for n in self.join.required if n != "state"):   # the state comes raw, below
             self.create_subscription(JointState, self.inputs[name], lambda m, n=name: self.offer(n, m), RUN_QOS)
@@ -42,16 +57,31 @@ class CurrentDriverNode(LockstepNode):
         self.reported_rejections = 0
         # Watchdog: the state of a step starts its clock; the stamp is read from the raw CDR header.
         self.waiting: tuple[int, float] | None = None
-        self.create_subscription(JointState, "/joint_states", self.on_state, RUN_QOS, raw=True)
+        # An ideal drive needs only the stamp, read from the raw CDR header; an electrical one the motor velocity.
+        self.create_subscription(JointState, "/joint_states", self.on_state, RUN_QOS, raw=self.drive is None)
         self.create_timer(min(0.05, c["watchdog_s"] / 4), self.on_watchdog)
 
-    def on_state(self, raw: bytes):
-        sec, nsec = struct.unpack_from("<iI", raw, 4)
-        stamp = sec * 1_000_000_000 + nsec
+    def electrical_drive(self, c) -> ElectricalDrive | None:
+        if c["mode"] != "ideal" and c["command"] != "zoh":
+            raise NodeStartError(f"current_driver: parameter 'mode' = {c['mode']!r} is invalid with command="
+                                 f"{c['command']!r}: allowed 'ideal' (the electrical drive samples at the PWM rate; "
+                                 "a policy law is executed continuously by the simulator)")
+        try:
+            return drive_from_config(c, len(self.motors))
+        except ValueError as err:
+            raise NodeStartError(f"current_driver: {err}") from err
+
+    def on_state(self, msg):
+        if self.drive is None:
+            sec, nsec = struct.unpack_from("<iI", msg, 4)
+            stamp, omega = sec * 1_000_000_000 + nsec, None
+        else:
+            stamp = stamp_ns(msg)
+            omega = np.array([msg.velocity[msg.name.index(m)] for m in self.motors])
         fresh = self.join.last_answered is None or stamp > self.join.last_answered
         if fresh and (self.waiting is None or self.waiting[0] != stamp):   # a re-sent state keeps its clock
             self.waiting = (stamp, time.monotonic())
-        self.offer("state", None, stamp)
+        self.offer("state", None, stamp, omega)
 
     def on_watchdog(self):
         # Armed after the first completed step: before it, a silent input is DDS still matching, not a fault.
@@ -67,7 +97,7 @@ class CurrentDriverNode(LockstepNode):
         silent = [name for name in self.join.required if name not in have]
         nodes = sorted({info.node_name for name in silent
                         for info in self.get_publishers_info_by_topic(self.inputs[name])}) or silent
-        law = self.driver.watchdog_law(self.cfg["watchdog_command"])
+        law = self.through_drive(stamp, self.driver.watchdog_law(self.cfg["watchdog_command"]), have.get("state"))
         self.driver.counters.add("watchdog")
         text = (f"watchdog: no {', '.join(silent)} for t={stamp * 1e-9:.6f} s within {self.cfg['watchdog_s']} s "
                 f"(silent: {', '.join(nodes)}); safe command sent")
@@ -84,6 +114,17 @@ class CurrentDriverNode(LockstepNode):
         self.waiting = None
         self.publish_diagnostics(stamp, DiagnosticStatus.ERROR, text)
 
+    def through_drive(self, stamp, law: MotorLaw, omega) -> MotorLaw:
+        """What reaches the motors: the law itself (ideal), or the armature's mean current over the step."""
+        if self.drive is None:
+            return law
+        r = self.drive.run(law.current, np.zeros(len(self.motors)) if omega is None else omega)
+        values = np.concatenate([getattr(r, q) for q in DRIVE_QUANTITIES])
+        self.drive_pub.publish(messages.joint_state(stamp, self.drive_names, effort=values))
+        if np.any(r.v_saturated_s > 0):
+            self.driver.counters.add("voltage_saturated_steps")
+        return MotorLaw(current=r.i_mean, current_limit=law.current_limit)
+
     def command_message(self, stamp, law: MotorLaw):
         """The command to the sim: the labelled law (policy) or the currents (zoh)."""
         if self.cfg["command"] == "policy":
@@ -97,10 +138,10 @@ class CurrentDriverNode(LockstepNode):
             return messages.law_from_message(msg, self.joints, self.motors)
         return MotorLaw(current=messages.currents(msg, self.motors))
 
-    def offer(self, name, msg, stamp=None):
+    def offer(self, name, msg, stamp=None, state_value=None):
         stamp = stamp_ns(msg) if stamp is None else stamp
         try:
-            value = None if name == "state" else self.decode(name, msg)
+            value = state_value if name == "state" else self.decode(name, msg)
         except (KeyError, IndexError) as err:
             self.driver.counters.add("malformed")
             self.get_logger().error(f"malformed {name} message at stamp {stamp}: missing {err}")
@@ -112,7 +153,7 @@ class CurrentDriverNode(LockstepNode):
         if status != "complete":
             return
         law = self.driver.compose(cached["feedback"], cached.get("feedforward"), self.cfg["Ts"])
-        out = self.command_message(stamp, law)
+        out = self.command_message(stamp, self.through_drive(stamp, law, cached["state"]))
         self.join.answered(stamp, out)
         self.pub.publish(out)
         self.steps += 1

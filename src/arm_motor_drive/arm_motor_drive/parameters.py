@@ -21,6 +21,19 @@ DRIVER_PARAMETERS = (
           "s", min=0.001, max=3600.0),
     Param("watchdog_command", "str", "zero", "the safe command: zero current, or hold the last held current "
           "(without feedback)", choices=("zero", "hold")),
+    Param("mode", "str", "ideal", "ideal: the commanded current reaches the motor (the source's assumption); "
+          "electrical: PI current loop, averaged four-quadrant chopper and armature; switching: the chopper's "
+          "PWM states themselves (electrical and switching need command=zoh)",
+          choices=("ideal", "electrical", "switching")),
+    Param("R_a", "float", 1.0, "armature resistance", "Ω", min=1e-4, max=1e3),
+    Param("L_a", "float", 0.002, "armature inductance", "H", min=1e-7, max=10.0),
+    Param("k_b", "float", 0.8, "back-EMF constant (= k_t in SI; the flex2 stack passes the plant's k_t)",
+          "V·s/rad", min=0.0, max=1e3),
+    Param("V_s", "float", 300.0, "supply voltage of the bridge: |V| ≤ V_s", "V", min=0.1, max=1e12),
+    Param("pwm_hz", "float", 20_000.0, "PWM frequency, also the current loop's sampling rate (a whole number "
+          "of PWM periods per Ts)", "Hz", min=10.0, max=1e9),
+    Param("bandwidth_hz", "float", 1_000.0, "current-loop bandwidth (at most pwm_hz/4)", "Hz",
+          min=0.1, max=2.5e8),
     Param("diagnostics_every", "int", 1000, "publish /diagnostics every this many steps", min=1,
           max=10_000_000),
 )

@@ -28,6 +28,9 @@ SIM_COMMON_PARAMETERS = (
     Param("command", "str", "policy", "command mode: zoh = a current per step; policy = the per-step law",
           choices=("zoh", "policy")),
     Param("Ts", "float", 1e-3, "control period", "s", min=1e-7, max=0.1),
+    Param("clock", "str", "lockstep", "lockstep: each step waits for its command (deterministic); realtime: "
+          "the sim ticks on the wall clock every Ts and a command that misses its tick is not applied",
+          choices=("lockstep", "realtime")),
     Param("duration", "float", 20.0, "simulated time of the run", "s", min=1e-6, max=1e5),
     Param("divergence_limit", "float", 1e4, "largest |state| before the run is declared diverged",
           "rad, rad/s", min=1.0, max=1e12),

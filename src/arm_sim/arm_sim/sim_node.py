@@ -5,10 +5,15 @@ One step: publish /clock and /joint_states for t_k, wait for the motor command s
 [t_k, t_k+1), go on. A command with another stamp is stale: ignored and counted. No answer within
 `retransmit_s`: the state is sent again (downstream nodes answer duplicates from their cache); within
 `answer_timeout_s`: the run ends, naming the nodes that left the graph.
+
+clock=realtime: the sim ticks on the wall clock every Ts instead and never waits; a command that misses its
+tick is not applied (the last one goes on), and /arm/loop_timing records each step's command latency, the
+tick's lateness and the period (`arm_sim.realtime`).
 """
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -19,6 +24,7 @@ from arm_common import messages
 from arm_common.motor_law import MotorLaw
 from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for, stamp_ns
 from arm_sim.plants import make_plant, sim_schema
+from arm_sim.realtime import LoopTiming
 
 EXIT_DIVERGED = 3
 EXIT_NO_ANSWER = 4
@@ -62,6 +68,13 @@ class SimNode(LockstepNode):
         self.wall_start = None
         self.last_report = time.monotonic()
         self.poll = self.create_timer(0.02, self.on_poll)
+        self.realtime = c["clock"] == "realtime"
+        if self.realtime:
+            self.timing = LoopTiming(c["Ts"])
+            self.timing_pub = self.create_publisher(JointState, "/arm/loop_timing", RUN_QOS)
+            self.next_law: MotorLaw | None = None     # the command for the step being filled
+            self.held_law: MotorLaw | None = None     # the last one applied
+            self.closing_at: float | None = None
 
     # -- lockstep -------------------------------------------------------------------------------------
     def t_ns(self, k: int) -> int:
@@ -69,6 +82,8 @@ class SimNode(LockstepNode):
 
     def publish_state(self, current=None):
         t = self.t_ns(self.k)
+        if self.realtime:
+            self.timing.state_published(self.k, time.monotonic())
         clock = Clock()
         clock.clock.sec, clock.clock.nanosec = divmod(t, 1_000_000_000)
         self.clock_pub.publish(clock)
@@ -92,6 +107,8 @@ class SimNode(LockstepNode):
                 self.started = True
                 self.wall_start = self.last_progress = now
                 self.publish_state()
+                if self.realtime:
+                    self.tick_timer = self.create_timer(self.cfg["Ts"], self.on_tick)
             elif now - self.t_start > self.cfg["start_timeout_s"]:
                 missing = sorted(set(self.wait_for) - set(self.get_node_names()))
                 self.finish(EXIT_NO_ANSWER, f"nodes never came up: {', '.join(missing)}")
@@ -99,6 +116,10 @@ class SimNode(LockstepNode):
         if now - self.last_report > 0.5:
             self.last_report = now
             print(f"progress {self.k}/{self.n_steps}", flush=True)
+        if self.realtime:
+            if self.closing_at is not None and now >= self.closing_at:
+                self.finish(0, "run complete (realtime)")
+            return
         idle = now - self.last_progress
         if idle > self.cfg["answer_timeout_s"]:
             gone = sorted(set(self.wait_for) - set(self.get_node_names()))
@@ -111,9 +132,27 @@ class SimNode(LockstepNode):
             self.publish_state()
 
     def on_command(self, msg: JointState):
+        if self.realtime:
+            self.on_realtime_command(msg)
+            return
         if not self.started or self.done or stamp_ns(msg) != self.t_ns(self.k):
             self.counts["stale"] += 1
             return
+        law = self.decode_command(msg)
+        if law is None:
+            return
+        silent = [n.split("/", 1)[1] for n in msg.name if n.startswith("watchdog/")]
+        self.advance(law)
+        if self.done:
+            return
+        if silent:
+            self.finish(EXIT_NO_ANSWER, f"{', '.join(silent)} stopped answering: the driver's watchdog sent the safe "
+                                        f"command for t={(self.k - 1) * self.cfg['Ts']:.6f} s; run ended")
+        elif self.k >= self.n_steps:
+            self.finish(0, "run complete")
+
+    def decode_command(self, msg: JointState) -> MotorLaw | None:
+        """The command's law, or None (counted) when it is malformed or not finite."""
         try:
             if self.cfg["command"] == "policy":
                 law = messages.law_from_message(msg, self.plant.joint_names, self.plant.motor_names)
@@ -122,12 +161,15 @@ class SimNode(LockstepNode):
         except (KeyError, IndexError) as err:
             self.counts["stale"] += 1
             self.get_logger().error(f"malformed command ignored: missing {err}")
-            return
+            return None
         if not np.all(np.isfinite(law.current)):
             # The driver never sends these; a command that is not finite must still not reach the plant.
             self.counts["rejected_non_finite"] = self.counts.get("rejected_non_finite", 0) + 1
-            return
-        silent = [n.split("/", 1)[1] for n in msg.name if n.startswith("watchdog/")]
+            return None
+        return law
+
+    def advance(self, law: MotorLaw) -> None:
+        """Integrate the current step under `law` and publish the next state (or end a diverged run)."""
         applied = law.current_at(self.x, 0.0)
         self.x = self.plant.step(self.x, law)
         self.k += 1
@@ -139,11 +181,39 @@ class SimNode(LockstepNode):
                                        f"(|x| > {self.cfg['divergence_limit']:g} or not finite)")
             return
         self.publish_state(applied)
-        if silent:
-            self.finish(EXIT_NO_ANSWER, f"{', '.join(silent)} stopped answering: the driver's watchdog sent the safe "
-                                        f"command for t={(self.k - 1) * self.cfg['Ts']:.6f} s; run ended")
-        elif self.k >= self.n_steps:
-            self.finish(0, "run complete")
+
+    # -- realtime -------------------------------------------------------------------------------------
+    def on_realtime_command(self, msg: JointState):
+        step = stamp_ns(msg) // self.ts_ns
+        law = self.decode_command(msg) if self.started and not self.done and step < self.n_steps else None
+        if law is None:
+            return
+        if self.timing.command_arrived(step, time.monotonic(), self.k) and self.next_law is None:
+            self.next_law = law
+        else:
+            self.counts["stale"] += 1
+
+    def on_tick(self):
+        if self.done or self.closing_at is not None:
+            return
+        now = time.monotonic()
+        law, held = self.next_law, self.next_law is None
+        if held:
+            law = self.held_law if self.held_law is not None else MotorLaw(current=np.zeros(len(self.plant.motor_names)))
+            if law.has_feedback:   # the drive goes on executing the old law: its reference moves on
+                law = replace(law, reference=law.reference + law.reference_rate * self.cfg["Ts"])
+        step = self.k
+        latency, lateness, period = self.timing.tick(step, now, self.wall_start + (step + 1) * self.cfg["Ts"], held)
+        self.next_law, self.held_law = None, law
+        self.advance(law)
+        self.timing_pub.publish(messages.joint_state(self.t_ns(step), ["latency_s", "tick_late_s", "period_s", "held"],
+                                                     effort=[latency, lateness, period, float(held)]))
+        if self.done:
+            return
+        if self.k >= self.n_steps:
+            self.tick_timer.cancel()
+            # Give the last commands a moment to arrive: only then is a missing one lost, not too late.
+            self.closing_at = now + max(0.05, 5 * self.cfg["Ts"])
 
     def finish(self, code: int, message: str):
         wall = 0.0 if self.wall_start is None else time.monotonic() - self.wall_start
@@ -151,6 +221,7 @@ class SimNode(LockstepNode):
         values = {"steps": self.k, "final_stamp_ns": self.t_ns(self.k), "wall_s": f"{wall:.3f}",
                   "steps_per_s": f"{self.k / wall:.1f}" if wall > 0 else "0", "exit_code": code,
                   **{k: v for k, v in self.counts.items() if not k.startswith("_")},
+                  **(self.timing.summary(self.k) if self.realtime else {}),
                   **getattr(self.plant, "statistics", lambda: {})()}
         self.diag_pub.publish(diagnostic("sim", level, message, self.t_ns(self.k), values))
         (self.get_logger().info if code == 0 else self.get_logger().error)(

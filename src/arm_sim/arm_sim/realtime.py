@@ -1,0 +1,63 @@
+"""Bookkeeping of the simulator's real-time mode (`clock=realtime`): no ROS, unit-tested on its own.
+
+The simulator ticks on the wall clock every Ts. At tick k+1 it integrates step k with the command stamped
+t_k if that arrived before the tick, else it keeps executing the last command it applied (a drive holds its
+setpoint); then it publishes the state of t_{k+1}. A command's latency is its arrival time minus the
+publication time of the state it answers. Classes (iRobot's): on time ≤ 0.2·Ts < late ≤ Ts < too late;
+lost: never arrived by the end of the run.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+LATE_FRACTION = 0.2
+
+
+def latency_class(latency_s: float, Ts: float) -> str:
+    if latency_s <= LATE_FRACTION * Ts:
+        return "on_time"
+    return "late" if latency_s <= Ts else "too_late"
+
+
+@dataclass
+class LoopTiming:
+    Ts: float
+    published: dict = field(default_factory=dict)    # step -> wall time its state was published
+    latency: dict = field(default_factory=dict)      # step -> latency of its command (first copy)
+    counts: dict = field(default_factory=lambda: {"on_time": 0, "late": 0, "too_late": 0, "held": 0,
+                                                  "missed_tick": 0})
+    last_tick: float | None = None
+
+    def state_published(self, step: int, wall: float) -> None:
+        self.published[step] = wall
+
+    def command_arrived(self, step: int, wall: float, current_step: int) -> bool:
+        """Record the arrival; True when it is in time for its step's tick (still the step being filled)."""
+        if step in self.latency or step not in self.published:
+            return False
+        latency = wall - self.published[step]
+        self.latency[step] = latency
+        self.counts[latency_class(latency, self.Ts)] += 1
+        in_time = step == current_step
+        if not in_time:
+            self.counts["missed_tick"] += 1
+        return in_time
+
+    def tick(self, step: int, wall: float, deadline: float, held: bool) -> tuple[float, float, float]:
+        """At the tick that ends `step`: (its command's latency or NaN, the tick's lateness, the period)."""
+        period = math.nan if self.last_tick is None else wall - self.last_tick
+        self.last_tick = wall
+        if held:
+            self.counts["held"] += 1
+        return self.latency.get(step, math.nan), wall - deadline, period
+
+    def summary(self, steps: int) -> dict:
+        lat = sorted(self.latency.values())
+        out = {f"rt_{k}": v for k, v in self.counts.items()}
+        out["rt_lost"] = sum(1 for k in range(steps) if k not in self.latency)
+        if lat:
+            out.update(rt_latency_median_s=f"{lat[len(lat) // 2]:.6g}",
+                       rt_latency_p99_s=f"{lat[min(len(lat) - 1, int(0.99 * len(lat)))]:.6g}",
+                       rt_latency_max_s=f"{lat[-1]:.6g}")
+        return out

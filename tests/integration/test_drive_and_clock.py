@@ -1,0 +1,64 @@
+"""The electrical drive and the real-time clock through the real stack, read back from the MCAP."""
+import json
+
+import numpy as np
+import yaml
+
+from arm_bringup.flex2_analysis import load_recording
+from arm_bringup.offline import run_flex2
+from arm_bringup.scenarios import load
+
+from conftest import arm, assert_refused_before_start
+
+SAMPLED = {"command": "zoh", "gains": "dlqr", "variant": "physical", "feedforward": "physical"}
+
+
+def topic_counts(bag) -> dict:
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    return {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+
+
+def sets(**settings):
+    return [a for k, v in settings.items() for a in ("--set", f"{k}={v}")]
+
+
+def test_electrical_drive_run_equals_its_twin_and_the_sim_applies_the_armature_current(bags):
+    settings = {**SAMPLED, "controller": "pd_ff", "duration": 0.3, "mode": "electrical", "V_s": 60.0}
+    arm("run", "flex2-point", *sets(**settings), "--no-plots", "--out", str(bags / "el"))
+    rec = load_recording(bags / "el")
+    twin = run_flex2(load("flex2-point").with_overrides(settings).settings)
+    assert np.array_equal(rec.x, twin.x)
+    drive = rec.drive.values
+    assert rec.drive.motors == ["motor1", "motor2"] and len(rec.drive.t) == 300
+    # What the sim applied over step k (the effort of state k+1, k_t·i) is the armature's mean current.
+    assert np.allclose(rec.motor_torque[1:] / 0.8, drive["i_mean"], rtol=1e-12, atol=1e-12)
+    assert np.array_equal(drive["i_mean"], twin.current)    # the twin holds the same currents
+    report = json.loads((bags / "el" / "report.json").read_text())
+    d = report["drive"]
+    # 60 V cannot push the transient's ~100 A through 1 Ω: the loop saturates and lags its reference.
+    assert min(d["voltage_saturated_s"]) > 0 and max(d["peak_voltage_V"]) <= 60.0 + 1e-9
+    assert min(d["tracking_error_max_A"]) > 10.0
+    assert "time at the supply voltage" in (bags / "el" / "report.md").read_text()
+
+
+def test_electrical_drive_needs_the_sampled_command_mode(bags):
+    proc = arm("run", "flex2-point", "--set", "mode=electrical", "--set", "command=policy", "--out",
+               str(bags / "refused"), check=False)
+    assert_refused_before_start(proc, bags / "refused")
+    assert "parameter 'mode' = 'electrical'" in proc.stderr and "command=zoh" in proc.stderr
+
+
+def test_realtime_clock_records_and_reports_the_loop_timing(bags):
+    settings = {**SAMPLED, "controller": "pd", "duration": 0.5, "Ts": 0.005, "clock": "realtime"}
+    arm("run", "flex2-point", *sets(**settings), "--no-plots", "--out", str(bags / "rt"))
+    report = json.loads((bags / "rt" / "report.json").read_text())
+    rt = report["realtime"]
+    steps = 100
+    assert rt["steps"] == steps == report["steps"]
+    assert sum(rt["counts"].values()) == steps          # every step's command: on time, late, too late or lost
+    rec = load_recording(bags / "rt")
+    assert len(rec.loop.t) == steps and int(np.sum(rec.loop.held)) == rt["held_steps"]
+    arrived = rec.loop.latency_s[np.isfinite(rec.loop.latency_s)]
+    assert len(arrived) == steps - rt["held_steps"] and np.all(arrived > 0)
+    assert set(rt["lockstep"]) == {"e1", "e3", "e5", "e7"}
+    assert topic_counts(bags / "rt")["/arm/loop_timing"] == steps
