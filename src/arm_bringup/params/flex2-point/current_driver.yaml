@@ -1,12 +1,19 @@
 current_driver:
   ros__parameters:
+    L_a: 0.002
+    R_a: 1.0
     Ts: 0.001
+    V_s: 300.0
+    bandwidth_hz: 1000.0
     command: policy
     current_limit: .inf
     diagnostics_every: 1000
     joints: link1,link2,motor1,motor2
+    k_b: 0.8
+    mode: ideal
     motors: motor1,motor2
     on_reject: hold
+    pwm_hz: 20000.0
     reject_above: 1000000000.0
     slew_rate: .inf
     use_feedforward: true

@@ -7,6 +7,7 @@ sim:
     answer_timeout_s: 10.0
     b_s: 510.0
     b_v: 0.02
+    clock: lockstep
     command: policy
     divergence_limit: 10000.0
     duration: 20.0
