@@ -9,6 +9,7 @@ import time
 
 import rclpy
 import rclpy.experimental
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -23,7 +24,11 @@ class Injector:
         self.pubs = {t: self.node.create_publisher(JointState, t, RUN_QOS) for t in topics}
         self.clock_ns = None
         self.on_clock = None          # on_clock(t_ns) runs in the spin thread after every /clock
-        self.node.create_subscription(Clock, "/clock", self._clock, RUN_QOS)
+        # The run's /clock is transient-local: a late subscriber would first get up to 1000 old stamps and
+        # mistake them for the present. Volatile, depth 1: only the clock as it is now.
+        now_only = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
+                              history=HistoryPolicy.KEEP_LAST, depth=1)
+        self.node.create_subscription(Clock, "/clock", self._clock, now_only)
         self.executor = rclpy.experimental.EventsExecutor(context=self.ctx)
         self.executor.add_node(self.node)
         self._stop = threading.Event()

@@ -7,6 +7,7 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
 
 from arm_bringup.flex2_analysis import load_recording
 from arm_bringup.offline import run_flex2
@@ -142,13 +143,16 @@ def test_recorder_killed_bag_readable_by_all_and_reported_truncated(bags):
                 n += isinstance(record, Message)
         except EndOfFile:
             pass
-    assert n > 1000
-    # The reindexed bag: rosbags reads all of it, counts match metadata.yaml; arm analyze says truncated.
+    # The reindexed bag holds exactly those complete chunks: rosbags reads all of it, its counts match
+    # metadata.yaml, and arm analyze says truncated. (How far the recorder had got when killed depends on
+    # its lag behind the loop, which is not part of the lockstep: only a lower bound is fixed.)
     from conftest import validate_bag
     validate_bag(out)
+    meta = yaml.safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["message_count"] == n > 100
     report = json.loads(arm("analyze", str(out), "--json", "--no-plots").stdout)
     assert report["truncated"] and "reindexed after" in report["truncation_reason"]
-    assert 1000 < report["samples"] < 4001
+    assert 0 < report["samples"] < 4001
 
 
 def test_late_and_duplicated_messages_are_ignored_by_stamp(bags, run_domain):

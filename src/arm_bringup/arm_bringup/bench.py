@@ -27,7 +27,9 @@ def stack_run(out: Path, duration: float, compose: bool, controller: str) -> dic
     report = json.loads((out / "report.json").read_text())
     resources = json.loads((out / "run" / "resources.json").read_text())
     return {"steps_per_s": report["steps_per_s"], "steps": report["steps"], "lost": report["counts"],
-            "peak_rss_mb": {k: round(v / 1024, 1) for k, v in resources["peak_rss_kb"].items()}}
+            "peak_rss_mb": {k: round(v / 1024, 1) for k, v in resources["peak_rss_kb"].items()},
+            # CPU per step of each process (startup included): where a step's cost goes.
+            "cpu_us_per_step": {k: round(1e6 * v / report["steps"]) for k, v in resources.get("cpu_s", {}).items()}}
 
 
 def analysis_cost(bag: Path) -> dict:
@@ -63,6 +65,7 @@ def bench(duration: float, repeat: int, controller: str) -> dict:
            "repeat": repeat, "distributed_runs": [r["steps_per_s"] for r in dist],
            "composed_runs": [r["steps_per_s"] for r in comp], "floor_runs": flo,
            "peak_rss_mb": {"distributed": dist[0]["peak_rss_mb"], "composed": comp[0]["peak_rss_mb"]},
+           "cpu_us_per_step": {"distributed": dist[0]["cpu_us_per_step"], "composed": comp[0]["cpu_us_per_step"]},
            "analysis": analysis, "identical_reports": same}
     out["composed_over_distributed"] = out["composed_steps_per_s"] / out["distributed_steps_per_s"]
     out["floor_over_composed"] = out["floor_steps_per_s"] / out["composed_steps_per_s"]
@@ -89,5 +92,7 @@ def main(argv=None) -> int:
     print(f"  identical reports (distributed vs composed): {r['identical_reports']}")
     print(f"  peak RSS [MB] distributed: {r['peak_rss_mb']['distributed']}")
     print(f"  peak RSS [MB] composed:    {r['peak_rss_mb']['composed']}")
+    print(f"  CPU per step [µs] distributed: {r['cpu_us_per_step']['distributed']}")
+    print(f"  CPU per step [µs] composed:    {r['cpu_us_per_step']['composed']}")
     print(f"  analysis of the distributed recording: {r['analysis']['wall_s']} s, {r['analysis']['peak_rss_mb']} MB")
     return 0

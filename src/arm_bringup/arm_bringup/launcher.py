@@ -108,15 +108,18 @@ class Proc:
     popen: subprocess.Popen
     log: Path
     peak_rss_kb: int = 0
+    cpu_s: float = 0.0
 
     def sample_memory(self) -> None:
-        """Peak resident memory so far (VmHWM), read while the process lives."""
+        """Peak resident memory (VmHWM) and CPU time (user + system) so far, read while the process lives."""
         try:
             for line in open(f"/proc/{self.popen.pid}/status"):
                 if line.startswith("VmHWM:"):
                     self.peak_rss_kb = max(self.peak_rss_kb, int(line.split()[1]))
-                    return
-        except OSError:
+                    break
+            fields = open(f"/proc/{self.popen.pid}/stat").read().rsplit(")", 1)[1].split()
+            self.cpu_s = max(self.cpu_s, (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK"))
+        except (OSError, IndexError, ValueError):
             pass
 
     @property
@@ -153,6 +156,7 @@ class LaunchResult:
     node_exit_codes: dict = field(default_factory=dict)
     message: str = ""
     peak_rss_kb: dict = field(default_factory=dict)
+    cpu_s: dict = field(default_factory=dict)
 
 
 def node_environment(domain: int) -> dict:
@@ -247,9 +251,10 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
 
 def _result(procs: list[Proc], code: int, message: str, domain: int, t0: float, work: Path) -> LaunchResult:
     result = LaunchResult(code, domain, time.monotonic() - t0, {p.name: p.popen.returncode for p in procs},
-                          message, {p.name: p.peak_rss_kb for p in procs})
+                          message, {p.name: p.peak_rss_kb for p in procs}, {p.name: p.cpu_s for p in procs})
     (work / "resources.json").write_text(json.dumps({"wall_s": result.wall_s, "peak_rss_kb": result.peak_rss_kb,
-                                                     "exit_codes": result.node_exit_codes}, indent=2))
+                                                     "cpu_s": result.cpu_s, "exit_codes": result.node_exit_codes},
+                                                    indent=2))
     return result
 
 

@@ -40,6 +40,9 @@ class CurrentDriver:
 
     def _bad(self, name: str, values) -> str:
         arr = np.asarray(values, dtype=float)
+        largest = float(np.abs(arr).max(initial=0.0))
+        if largest < math.inf and largest <= self.config.reject_above:   # NaN fails both: checked below
+            return ""
         if not np.all(np.isfinite(arr)):
             return f"{name} has a non-finite value {arr.tolist()}"
         if np.max(np.abs(arr), initial=0.0) > self.config.reject_above:

@@ -56,10 +56,10 @@ class ExponentialStepper:
         self._phi: tuple[np.ndarray, np.ndarray] | None = None
         self.jacobian_updates = 0
 
-    def _phis(self, x: np.ndarray, law: MotorLaw, open_inputs: np.ndarray):
-        gain_key = (None if law.gain is None else law.gain.tobytes(), open_inputs.tobytes())
+    def _phis(self, x: np.ndarray, law: MotorLaw, open_inputs: np.ndarray, gain_bytes):
+        gain_key = (gain_bytes, open_inputs.tobytes())
         stale = (self._cache_key != gain_key or self._cache_point is None
-                 or np.max(np.abs(x - self._cache_point)) > self._tolerance)
+                 or np.abs(x - self._cache_point).max() > self._tolerance)
         if stale:
             W = self._state_jacobian(x)
             if law.gain is not None:
@@ -75,13 +75,14 @@ class ExponentialStepper:
         open_inputs = np.zeros(self._B.shape[1], dtype=bool)
         z = np.array(x, dtype=float)
         ramp, ramp_from = 0.0, None
+        gain_bytes = None if law.gain is None else law.gain.tobytes()   # the law is fixed over the step
         for j in range(self._substeps):
             tau = j * h
             if limited:
                 open_inputs = law.saturated(z, tau)
             # The operating point is checked at every sub-step: the first milliseconds of a cheap-control
             # transient move the state far within one control period.
-            phi1, phi2 = phis = self._phis(z, law, open_inputs)
+            phi1, phi2 = phis = self._phis(z, law, open_inputs, gain_bytes)
             if law.gain is not None and ramp_from is not phis:
                 # The reference's ramp enters through φ2; constant while φ and the open inputs are.
                 closed_gain = law.gain * ~open_inputs[:, None]
