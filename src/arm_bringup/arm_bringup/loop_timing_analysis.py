@@ -49,6 +49,8 @@ def timing_report(trace: LoopTrace, Ts: float, diagnostics: list) -> dict:
                      "std": float(np.std(period)) if len(period) else float("nan"),
                      "min": pct(period, 0), "max": pct(period, 100)},
         "tick_late_s": {"p99": pct(trace.tick_late_s, 99), "max": pct(trace.tick_late_s, 100)},
+        # Simulated over wall time: below 1 when the sim cannot tick at 1/Ts.
+        "realtime_factor": Ts / float(np.mean(period)) if len(period) else float("nan"),
     }
 
 
@@ -63,7 +65,8 @@ def markdown(timing: dict, lockstep: dict | None) -> str:
              f"Latency median {1e3 * timing['latency_s']['median']:.3f} ms, p99 {1e3 * timing['latency_s']['p99']:.3f} ms, "
              f"max {1e3 * timing['latency_s']['max']:.3f} ms. Step period mean {1e3 * timing['period_s']['mean']:.4f} ms, "
              f"jitter (std) {1e3 * timing['period_s']['std']:.4f} ms, range {1e3 * timing['period_s']['min']:.3f}–"
-             f"{1e3 * timing['period_s']['max']:.3f} ms; tick lateness p99 {1e3 * timing['tick_late_s']['p99']:.3f} ms."]
+             f"{1e3 * timing['period_s']['max']:.3f} ms; tick lateness p99 {1e3 * timing['tick_late_s']['p99']:.3f} ms; "
+             f"simulated time ran at {timing['realtime_factor']:.3g}× the wall clock."]
     if lockstep:
         lines += ["", "| error | real-time | lockstep (same settings) | difference |", "|---|---|---|---|"]
         for name, row in lockstep.items():
