@@ -25,9 +25,24 @@ def test_each_run_is_compared_with_the_ideal_run_of_its_controller():
     assert "| pd_ff_low | 0.003 |" in table and "+50" in table and "1 / 0.4" in table
 
 
-def test_runs_cover_every_drive_for_pd_ff_and_the_generous_check_for_pd():
+def test_runs_cover_table3_and_the_sampled_design():
     names = [r.name for r in SWEEP.runs({})]
-    assert names == ["pd_ideal", "pd_generous", "pd_ff_ideal", "pd_ff_generous", "pd_ff_default", "pd_ff_low",
+    assert names == ["table3_pd_ideal", "table3_pd_generous", "table3_pd_ff_ideal", "table3_pd_ff_generous",
+                     "table3_pd_ff_default", "table3_pid_ff_ideal", "table3_pid_ff_generous",
+                     "pd_ideal", "pd_generous", "pd_ff_ideal", "pd_ff_generous", "pd_ff_default", "pd_ff_low",
                      "pd_ff_starved", "pd_ff_switching"]
-    low = next(r for r in SWEEP.runs({"duration": 2}) if r.name == "pd_ff_low").overrides
-    assert low["V_s"] == 30.0 and low["command"] == "zoh" and low["duration"] == 2 and not math.isinf(low["V_s"])
+    runs = {r.name: r.overrides for r in SWEEP.runs({"duration": 2})}
+    assert runs["pd_ff_low"]["V_s"] == 30.0 and runs["pd_ff_low"]["command"] == "zoh" and runs["pd_ff_low"]["duration"] == 2
+    # Table 3 keeps the published gains and model (the scenario's), sampled fast enough for them.
+    t3 = runs["table3_pid_ff_generous"]
+    assert "gains" not in t3 and "variant" not in t3 and t3["Ts"] == 1e-4 and t3["bandwidth_hz"] <= t3["pwm_hz"] / 4
+    assert not math.isinf(t3["V_s"])
+
+
+def test_published_column_is_the_largest_relative_difference():
+    rep = report(0.002)
+    rep["published"] = {"e1": {"relative_difference": 0.01}, "e3": {"relative_difference": -0.03},
+                        "e2": {"relative_difference": 2.5}}    # velocity errors compare by order only
+    row = comparison_rows({"table3_pd_ideal": rep})[0]
+    assert row["published_diff_pct"] == pytest.approx(3.0)
+    assert comparison_table([row], published=True).rstrip().endswith("| 3 |")

@@ -38,6 +38,9 @@ def test_electrical_drive_run_equals_its_twin_and_the_sim_applies_the_armature_c
     # 60 V cannot push the transient's ~100 A through 1 Ω: the loop saturates and lags its reference.
     assert min(d["voltage_saturated_s"]) > 0 and max(d["peak_voltage_V"]) <= 60.0 + 1e-9
     assert min(d["tracking_error_max_A"]) > 10.0
+    # Beside the ideal current source (the twin of the same settings with mode=ideal): the lag costs error.
+    ideal = d["ideal"]
+    assert set(ideal) == {"e1", "e3", "e5", "e7"} and ideal["e1"]["rms_run"] != ideal["e1"]["rms_twin"]
     assert "time at the supply voltage" in (bags / "el" / "report.md").read_text()
 
 

@@ -77,20 +77,27 @@ def markdown(drive: dict, settings: dict) -> str:
               ("copper_loss_J", "copper loss [J]")]
     for key, label in labels:
         rows.append(f"| {label} | " + " | ".join(f"{x:.4g}" for x in drive[key]) + " |")
+    if drive.get("ideal"):
+        from arm_bringup.flex2_analysis import twin_table
+        rows += ["", "The arm's errors against the ideal current source (the same settings with mode=ideal; "
+                 "window statistic and whole-run RMS):", "", twin_table(drive["ideal"], "this drive", "ideal")]
     return "\n".join(rows)
 
 
-def plot(trace: DriveTrace, Ts: float, title: str, path, save) -> None:
-    """Commanded against delivered current, the bridge voltage and the electrical power, per motor."""
+def plot(trace: DriveTrace, Ts: float, title: str, path, save, errors: dict | None = None) -> None:
+    """Commanded against delivered current, the bridge voltage, the electrical power per motor, and
+    `errors` ({label: (t, e)}: the arm's errors with this drive and with the ideal current source)."""
     import matplotlib.pyplot as plt
     v = trace.values
-    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    fig, axes = plt.subplots(4 if errors else 3, 1, figsize=(8, 10 if errors else 8), sharex=True)
     for m, motor in enumerate(trace.motors):
         axes[0].plot(trace.t, v["i_ref"][:, m], label=f"i_ref {motor}")
         axes[0].plot(trace.t, v["i_mean"][:, m], "--", label=f"i {motor}")
         axes[1].plot(trace.t, v["v_mean"][:, m], label=f"V {motor}")
         axes[2].plot(trace.t, v["energy_j"][:, m] / Ts, label=f"P {motor}")
-    for ax, unit in zip(axes, ("current [A]", "voltage [V]", "power [W]")):
+    for label, (t, e) in (errors or {}).items():
+        axes[3].plot(t, e, "--" if "ideal" in label else "-", label=label)
+    for ax, unit in zip(axes, ("current [A]", "voltage [V]", "power [W]", "error [rad]")):
         ax.set_ylabel(unit)
         ax.grid(True, alpha=0.3)
         ax.legend()

@@ -8,6 +8,8 @@ sample of largest |e_i| in the window.
 """
 from __future__ import annotations
 
+import functools
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -159,28 +161,55 @@ def analyse(rec: Flex2Recording, window: tuple[float, float] | None = None, publ
     if rec.drive is not None:
         report["drive"] = drive_analysis.drive_report(rec.drive, float(settings.get("Ts", 1e-3)),
                                                       float(settings.get("current_limit", math.inf)))
+        report["drive"]["ideal"] = twin_comparison(rec, {**settings, "mode": "ideal"}, window)
     if rec.loop is not None:
         report["realtime"] = loop_timing_analysis.timing_report(rec.loop, float(settings.get("Ts", 1e-3)),
                                                                 rec.diagnostics)
-        report["realtime"]["lockstep"] = lockstep_comparison(settings, errors, window)
+        report["realtime"]["lockstep"] = twin_comparison(rec, settings, window)
     if published and not window_note:
         report["published"] = compare(errors, published)
     return report
 
 
-def lockstep_comparison(settings: dict, errors: dict, window) -> dict | None:
-    """A real-time run's window errors beside the deterministic run of its settings (the numpy twin, which
-    equals the lockstep stack bit for bit)."""
+@functools.lru_cache(maxsize=4)
+def _twin(settings_json: str):
     from arm_bringup.offline import run_flex2
+    return run_flex2(json.loads(settings_json))
+
+
+def twin_run(settings: dict):
+    """The numpy twin of a run's settings (it equals the lockstep stack bit for bit), or None."""
     try:
-        twin = run_flex2(settings)
+        twin = _twin(json.dumps(settings, sort_keys=True, default=float))
     except (KeyError, ValueError):
         return None
-    if twin.diverged_at is not None or twin.t[-1] < window[0]:
+    return None if twin.diverged_at is not None else twin
+
+
+def twin_comparison(rec: "Flex2Recording", settings: dict, window) -> dict | None:
+    """This run's window errors and whole-run RMS beside those of the twin of `settings`."""
+    twin = twin_run(settings)
+    if twin is None or twin.t[-1] < window[0]:
         return None
-    ours = windowed_extremes(twin.t, ERROR_SIGN * (twin.x - twin.x_ref), window)
-    return {e: {"realtime": errors[e]["signed"], "lockstep": ours[e]["signed"],
-                "difference": errors[e]["signed"] - ours[e]["signed"]} for e in POSITION_ERRORS}
+    e_twin = ERROR_SIGN * (twin.x - twin.x_ref)
+    ours, theirs = windowed_extremes(rec.t, rec.errors, window), windowed_extremes(twin.t, e_twin, window)
+    out = {}
+    for name in POSITION_ERRORS:
+        c = ERROR_NAMES.index(name)
+        out[name] = {"run": ours[name]["signed"], "twin": theirs[name]["signed"],
+                     "difference": ours[name]["signed"] - theirs[name]["signed"],
+                     "rms_run": float(np.sqrt(np.mean(rec.errors[:, c] ** 2))),
+                     "rms_twin": float(np.sqrt(np.mean(e_twin[:, c] ** 2)))}
+    return out
+
+
+def twin_table(rows: dict, ours: str, theirs: str) -> str:
+    """A run beside its numpy twin (flex2_analysis.twin_comparison): window errors and whole-run RMS."""
+    out = [f"| error | {ours} | {theirs} | difference | RMS, {ours} | RMS, {theirs} |", "|---|---|---|---|---|---|"]
+    for name, r in rows.items():
+        out.append(f"| {name} | {r['run']:.6g} | {r['twin']:.6g} | {r['difference']:+.3g} | {r['rms_run']:.4g} "
+                   f"| {r['rms_twin']:.4g} |")
+    return "\n".join(out)
 
 
 def compare(errors: dict, published: dict) -> dict:

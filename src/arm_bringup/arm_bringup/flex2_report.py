@@ -109,8 +109,13 @@ def plots(rec: Flex2Recording, report: dict, out_dir: Path) -> dict:
     _save(fig, [a1, a2], out_dir / "angles_currents.png", data)
     plt.close(fig)
     if rec.drive is not None:
+        ideal = flex2_analysis.twin_run({**report["settings"], "mode": "ideal"})
+        errors = {f"{e} this drive": (t, rec.errors[:, c]) for e, c in (("e1", 0), ("e3", 2))}
+        if ideal is not None:
+            e_ideal = flex2_analysis.ERROR_SIGN * (ideal.x - ideal.x_ref)
+            errors.update({f"{e} ideal": (ideal.t, e_ideal[:, c]) for e, c in (("e1", 0), ("e3", 2))})
         drive_analysis.plot(rec.drive, float(report["settings"].get("Ts", 1e-3)), title, out_dir / "drive.png",
-                            lambda f, axes, path: _save(f, axes, path, data))
+                            lambda f, axes, path: _save(f, axes, path, data), errors)
     return data
 
 

@@ -68,7 +68,6 @@ def markdown(timing: dict, lockstep: dict | None) -> str:
              f"{1e3 * timing['period_s']['max']:.3f} ms; tick lateness p99 {1e3 * timing['tick_late_s']['p99']:.3f} ms; "
              f"simulated time ran at {timing['realtime_factor']:.3g}× the wall clock."]
     if lockstep:
-        lines += ["", "| error | real-time | lockstep (same settings) | difference |", "|---|---|---|---|"]
-        for name, row in lockstep.items():
-            lines.append(f"| {name} | {row['realtime']:.6g} | {row['lockstep']:.6g} | {row['difference']:+.3g} |")
+        from arm_bringup.flex2_analysis import twin_table
+        lines += ["", twin_table(lockstep, "real-time", "lockstep (same settings)")]
     return "\n".join(lines)
