@@ -85,6 +85,11 @@ def trajectory_layout(data: bytes) -> Layout:
     return Layout(names, arrays, len(data))
 
 
+def first_of_each_stamp(stamps: np.ndarray) -> np.ndarray:
+    """Rows of the first message of each stamp, in stamp order (a re-sent message is a copy)."""
+    return np.unique(stamps, return_index=True)[1]
+
+
 def series(raws: list[bytes], layout_of) -> tuple[np.ndarray, list[str], list[np.ndarray]]:
     """(stamps_ns, names, [one (n, count) array per double sequence]) of messages with a shared layout.
 

@@ -7,9 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from arm_bringup import cdr_arrays
+from arm_motor_drive.electrical import PERIOD_QUANTITIES
 from arm_motor_drive.parameters import DRIVER_PARAMETERS
-
-QUANTITIES = ("i_ref", "i_mean", "i_end", "v_mean", "v_saturated_s", "energy_j", "copper_j")
 
 
 @dataclass
@@ -25,11 +24,11 @@ def drive_trace(raws: list[bytes], t_end: float) -> DriveTrace | None:
     if not raws:
         return None
     stamps, names, (_pos, _vel, eff) = cdr_arrays.series(raws, cdr_arrays.joint_state_layout)
-    _, first = np.unique(stamps, return_index=True)
+    first = cdr_arrays.first_of_each_stamp(stamps)
     first = first[stamps[first] < round(t_end * 1e9)]
     index = {n: i for i, n in enumerate(names)}
     motors = [n.split("/", 1)[1] for n in names if n.startswith("i_ref/")]
-    values = {q: np.column_stack([eff[first, index[f"{q}/{m}"]] for m in motors]) for q in QUANTITIES}
+    values = {q: np.column_stack([eff[first, index[f"{q}/{m}"]] for m in motors]) for q in PERIOD_QUANTITIES}
     return DriveTrace(stamps[first] / 1e9, motors, values)
 
 

@@ -62,7 +62,7 @@ def _columns(names, pos, vel, what):
 
 def _unique_by_stamp(stamps: np.ndarray):
     """Indices of the first message of each stamp, in stamp order, and how many duplicates were dropped."""
-    _, first = np.unique(stamps, return_index=True)
+    first = cdr_arrays.first_of_each_stamp(stamps)
     return first, len(stamps) - len(first)
 
 

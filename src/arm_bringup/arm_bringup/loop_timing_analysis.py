@@ -25,7 +25,7 @@ def loop_trace(raws: list[bytes]) -> LoopTrace | None:
     if not raws:
         return None
     stamps, names, (_pos, _vel, eff) = cdr_arrays.series(raws, cdr_arrays.joint_state_layout)
-    _, first = np.unique(stamps, return_index=True)
+    first = cdr_arrays.first_of_each_stamp(stamps)
     col = {n: eff[first, i] for i, n in enumerate(names)}
     return LoopTrace(stamps[first] / 1e9, col["latency_s"], col["tick_late_s"], col["period_s"],
                      col["held"] > 0.5)

@@ -79,11 +79,6 @@ class RppRecording:
     path: Path = field(default=Path("."))
 
 
-def _first_of_each_stamp(stamps: np.ndarray) -> np.ndarray:
-    """Rows of the first message of each stamp, in stamp order (a re-sent message is a copy)."""
-    return np.unique(stamps, return_index=True)[1]
-
-
 def _columns(names: list[str], what: str) -> list[int]:
     index = {n: i for i, n in enumerate(names)}
     missing = [j for j in JOINT_NAMES if j not in index]
@@ -98,14 +93,14 @@ def load_recording(path: str | Path) -> RppRecording:
     if not raw_states:
         raise ValueError(f"{path}: no /joint_states in the recording")
     stamps, names, (position, _, effort) = cdr_arrays.series(raw_states, cdr_arrays.joint_state_layout)
-    keep, cols = _first_of_each_stamp(stamps), _columns(names, "/joint_states")
+    keep, cols = cdr_arrays.first_of_each_stamp(stamps), _columns(names, "/joint_states")
     stamps, y, effort = stamps[keep], position[keep][:, cols], effort[keep][:, cols]
     u = np.vstack([effort[1:], np.full((1, len(cols)), np.nan)])  # the effort of t_k+1 was held from t_k
     ref_stamps, ref_names, ref_arrays = cdr_arrays.series([data for _, data in bag.raw.get("/arm/reference", [])],
                                                           cdr_arrays.trajectory_layout)
     if not len(ref_stamps):
         raise ValueError(f"{path}: no /arm/reference in the recording")
-    ref_keep = _first_of_each_stamp(ref_stamps)
+    ref_keep = cdr_arrays.first_of_each_stamp(ref_stamps)
     r = ref_arrays[0][ref_keep][:, _columns(ref_names, "/arm/reference")]
     common, i_state, i_ref = np.intersect1d(stamps, ref_stamps[ref_keep], return_indices=True)
     run = run_record(bag)

@@ -25,11 +25,8 @@ from arm_common.motor_law import MotorLaw
 from arm_common.node_runtime import (RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for,
                                      set_stamp, stamp_ns)
 from arm_motor_drive.driver import CurrentDriver, DriverConfig
-from arm_motor_drive.electrical import ElectricalDrive, drive_from_config
+from arm_motor_drive.electrical import PERIOD_QUANTITIES, ElectricalDrive, drive_from_config
 from arm_motor_drive.parameters import DRIVER_PARAMETERS
-
-
-DRIVE_QUANTITIES = ("i_ref", "i_mean", "i_end", "v_mean", "v_saturated_s", "energy_j", "copper_j")
 
 
 class CurrentDriverNode(LockstepNode):
@@ -49,7 +46,7 @@ class CurrentDriverNode(LockstepNode):
         self.drive = self.electrical_drive(c)
         if self.drive is not None:
             self.drive_pub = self.create_publisher(JointState, "/arm/drive", RUN_QOS)
-            self.drive_names = [f"{q}/{m}" for q in DRIVE_QUANTITIES for m in self.motors]
+            self.drive_names = [f"{q}/{m}" for q in PERIOD_QUANTITIES for m in self.motors]
         self.inputs = {"feedback": "/arm/current/feedback", "feedforward": "/arm/current/feedforward"}
         for name in (n for n in self.join.required if n != "state"):   # the state comes raw, below
             self.create_subscription(JointState, self.inputs[name], lambda m, n=name: self.offer(n, m), RUN_QOS)
@@ -119,7 +116,7 @@ class CurrentDriverNode(LockstepNode):
         if self.drive is None:
             return law
         r = self.drive.run(law.current, np.zeros(len(self.motors)) if omega is None else omega)
-        values = np.concatenate([getattr(r, q) for q in DRIVE_QUANTITIES])
+        values = np.concatenate([getattr(r, q) for q in PERIOD_QUANTITIES])
         self.drive_pub.publish(messages.joint_state(stamp, self.drive_names, effort=values))
         if np.any(r.v_saturated_s > 0):
             self.driver.counters.add("voltage_saturated_steps")

@@ -19,7 +19,7 @@ velocity ω is held over the control period: the drive reads it from the step's 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -62,6 +62,10 @@ class PeriodResult:
     v_saturated_s: np.ndarray  # time the loop asked for more than the supply gives [s]
     energy_j: np.ndarray       # energy drawn from the supply, ∫V·i dt (negative: regenerated) [J]
     copper_j: np.ndarray       # armature copper loss ∫R_a·i² dt [J]
+
+
+# What /arm/drive carries per motor, in this order (``<quantity>/<motor>``).
+PERIOD_QUANTITIES = tuple(f.name for f in fields(PeriodResult))
 
 
 def segment(i0, v, emf, s, drive: ArmatureDrive):
