@@ -8,7 +8,7 @@ import numpy as np
 
 from arm_bringup import cdr_arrays
 from arm_motor_drive.electrical import PERIOD_QUANTITIES
-from arm_motor_drive.parameters import DRIVER_PARAMETERS
+from arm_bringup.stacks import flex2_drive_settings
 
 
 @dataclass
@@ -54,16 +54,8 @@ def drive_report(trace: DriveTrace, Ts: float, current_limit: float) -> dict:
     }
 
 
-def drive_settings(settings: dict) -> dict:
-    """The drive's parameters of a run: its settings over the driver's defaults (k_b defaults to k_t)."""
-    names = ("mode", "R_a", "L_a", "k_b", "V_s", "pwm_hz", "bandwidth_hz")
-    out = {p.name: settings.get(p.name, p.default) for p in DRIVER_PARAMETERS if p.name in names}
-    out["k_b"] = settings.get("k_b", settings.get("k_t", out["k_b"]))
-    return out
-
-
 def markdown(drive: dict, settings: dict) -> str:
-    d = drive_settings(settings)
+    d = flex2_drive_settings(settings)
     rows = [f"Electrical drive (`{d['mode']}`): R_a = {d['R_a']:g} Ω, L_a = {d['L_a']:g} H, k_b = {d['k_b']:g} V·s/rad, "
             f"V_s = {d['V_s']:g} V, PWM {d['pwm_hz']:g} Hz, current-loop bandwidth {d['bandwidth_hz']:g} Hz.", "",
             "| | " + " | ".join(drive["motors"]) + " |", "|---|" + "---|" * len(drive["motors"])]

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from arm_bringup.stacks import flex2_drive_settings
 from arm_common.motor_law import MotorLaw
 from arm_control import flex2_gains
 from arm_control.gravity_feedforward import feedforward_current
@@ -16,7 +17,6 @@ from arm_control.lqr_pid import LqrPid
 from arm_control.references import reference
 from arm_motor_drive.driver import CurrentDriver, DriverConfig
 from arm_motor_drive.electrical import drive_from_config
-from arm_motor_drive.parameters import DRIVER_PARAMETERS
 from arm_sim.flex2_model import Flex2Params, Flex2Plant
 
 
@@ -41,9 +41,7 @@ def run_flex2(settings: dict, divergence_limit: float = 1e4) -> OfflineRun:
         Ki = flex2_gains.integral_gain(K, *flex2_gains.operating_linearisation(params))
     law = LqrPid(K, Ki, s["current_limit"])
     driver = CurrentDriver(DriverConfig(n_motors=2, current_limit=s["current_limit"]))
-    drive_config = {p.name: s.get(p.name, p.default) for p in DRIVER_PARAMETERS}
-    drive_config["k_b"] = s.get("k_b", params.k_t)
-    drive = drive_from_config(drive_config, 2)
+    drive = drive_from_config({**flex2_drive_settings(s), "Ts": s["Ts"]}, 2)
     with_ff = controller in ("pd_ff", "pid_ff")
     ts_ns = int(round(s["Ts"] * 1e9))
     n = int(round(s["duration"] / s["Ts"]))

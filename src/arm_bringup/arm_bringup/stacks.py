@@ -31,6 +31,17 @@ def _pick(schema, settings: dict) -> dict:
     return {k: v for k, v in settings.items() if k in names}
 
 
+DRIVE_PARAMETER_NAMES = ("mode", "R_a", "L_a", "k_b", "V_s", "pwm_hz", "bandwidth_hz")
+
+
+def flex2_drive_settings(settings: dict) -> dict:
+    """The drive parameters of flex2 settings: the given ones over the driver's defaults, and the back-EMF
+    constant of the motor the plant models (k_b = k_t in SI) unless k_b is given."""
+    out = {p.name: settings.get(p.name, p.default) for p in DRIVER_PARAMETERS if p.name in DRIVE_PARAMETER_NAMES}
+    out["k_b"] = settings.get("k_b", settings.get("k_t", next(p.default for p in SIM_PARAMETERS if p.name == "k_t")))
+    return out
+
+
 def require_ideal_drive(system: str, settings: dict) -> None:
     """The electrical drive models flex2's DC motors; the other arms take their currents as ideal."""
     mode = settings.get("mode", "ideal")
@@ -57,8 +68,7 @@ def flex2_nodes(settings: dict) -> list[NodeSpec]:
     if driver.get("mode", "ideal") != "ideal" and s.get("command", "policy") != "zoh":
         raise ParameterError("mode", driver["mode"], "'ideal' with command=policy (the electrical drive is a "
                              "sampled current loop: use command=zoh)")
-    # The back-EMF constant of the motor the plant models (k_b = k_t in SI) unless given.
-    driver.setdefault("k_b", s.get("k_t", next(p.default for p in SIM_PARAMETERS if p.name == "k_t")))
+    driver["k_b"] = flex2_drive_settings(s)["k_b"]
     nodes.append(NodeSpec("arm_motor_drive", "current_driver", "current_driver", driver, DRIVER_PARAMETERS))
     sim = _pick(SIM_PARAMETERS, s)
     sim["system"] = "flex2"
