@@ -17,11 +17,12 @@ from conftest import REPO, arm
 from injector import Injector, wait_until
 
 
-def start_run(out, *sets):
+def start_run(out, *sets, env=None):
     args = [sys.executable, "-m", "arm_bringup.cli", "run", "flex2-point", "--no-plots", "--out", str(out)]
     for s in sets:
         args += ["--set", s]
-    return subprocess.Popen(args, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(args, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=None if env is None else {**os.environ, **env})
 
 
 def sim_step(work):
@@ -53,11 +54,8 @@ def test_controller_killed_mid_run_watchdog_safe_current_and_clean_end(bags):
 
 def start_run_in(domain, out, *sets):
     """A run in the given ROS_DOMAIN_ID (which the test joins), flex2 pd with a sampled dlqr loop."""
-    args = [sys.executable, "-m", "arm_bringup.cli", "run", "flex2-point", "--no-plots", "--out", str(out)]
-    for s in ("controller=pd", "command=zoh", "Ts=0.001", "gains=dlqr", "variant=physical", *sets):
-        args += ["--set", s]
-    return subprocess.Popen(args, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "ARM_ROS_DOMAIN_ID": str(domain)})
+    return start_run(out, "controller=pd", "command=zoh", "Ts=0.001", "gains=dlqr", "variant=physical", *sets,
+                     env={"ARM_ROS_DOMAIN_ID": str(domain)})
 
 
 def test_nan_and_out_of_range_commands_are_rejected_counted_and_never_reach_the_plant(bags, run_domain):
