@@ -15,7 +15,6 @@ x-node: &node
   environment:
     ROS_DOMAIN_ID: ${ROS_DOMAIN_ID:-42}
     ROS_AUTOMATIC_DISCOVERY_RANGE: LOCALHOST
-    FASTDDS_BUILTIN_TRANSPORTS: UDPv4
   volumes:
     - ./bags:/arm/bags
   stop_signal: SIGINT

@@ -1,4 +1,5 @@
-"""The executor loop every node uses: rclpy 7.1.6's EventsExecutor only works with spin_once(timeout_sec)."""
+"""The executor loop every node uses: rclpy 7.1.6's EventsExecutor works with spin_until_future_complete
+(and spin_once) given a timeout; `spin_until_done` spins on the node's `finished` future."""
 import os
 import signal
 import subprocess
@@ -9,32 +10,37 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 
 
-def test_events_executor_with_spin_once_timeout_delivers_messages(free_domain):
+def test_spin_until_done_delivers_messages_and_returns_when_the_node_is_done(free_domain):
     from rclpy.experimental import EventsExecutor
     from std_msgs.msg import String
-    from arm_common.node_runtime import RUN_QOS
+    from arm_common.node_runtime import RUN_QOS, LockstepNode, spin_until_done
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     context = rclpy.context.Context()
     rclpy.init(context=context, domain_id=free_domain)
     try:
         executor = EventsExecutor(context=context)
-        pub_node = rclpy.create_node("talker", context=context)
-        sub_node = rclpy.create_node("listener", context=context)
+        talker = rclpy.create_node("talker", context=context)
+        listener = LockstepNode("listener", context=context)
         got = []
-        sub_node.create_subscription(String, "/chatter", lambda m: got.append(m.data), RUN_QOS)
-        pub = pub_node.create_publisher(String, "/chatter", RUN_QOS)
-        executor.add_node(pub_node)
-        executor.add_node(sub_node)
-        deadline = time.monotonic() + 20
-        i = 0
-        while len(got) < 5 and time.monotonic() < deadline:
-            pub.publish(String(data=str(i)))
-            i += 1
-            executor.spin_once(timeout_sec=0.05)
-        assert len(got) >= 5
+
+        def on_message(msg):
+            got.append(msg.data)
+            if len(got) == 50:
+                listener.done = True
+        listener.create_subscription(String, "/chatter", on_message, RUN_QOS)
+        pub = talker.create_publisher(String, "/chatter", RUN_QOS)
+        talker.create_timer(0.001, lambda: pub.publish(String(data=str(len(got)))))
+        executor.add_node(talker)
+        executor.add_node(listener)
+        t0 = time.monotonic()
+        spin_until_done(executor, listener, interrupted=lambda: time.monotonic() - t0 > 20)
+        assert len(got) == 50 and listener.done
+        # Done completes the future the executor spins on: no message is handled after it.
+        executor.spin_once(timeout_sec=0.01)
+        assert len(got) <= 51
         executor.shutdown()
-        pub_node.destroy_node()
-        sub_node.destroy_node()
+        talker.destroy_node()
+        listener.destroy_node()
     finally:
         rclpy.shutdown(context=context)
 

@@ -18,7 +18,7 @@ import rclpy
 import rclpy.experimental
 import rclpy.signals
 
-from arm_common.node_runtime import EXIT_BAD_PARAMETER, SPIN_TIMEOUT_S, NodeStartError
+from arm_common.node_runtime import EXIT_BAD_PARAMETER, NodeStartError, spin_until_done
 
 
 def node_factory(package: str, executable: str):
@@ -44,15 +44,13 @@ def run(manifest: list[dict]) -> int:
             nodes[entry["name"]] = node
             executor.add_node(node)
         sim, recorder = nodes["sim"], nodes.get("recorder")
-        while not sim.done and not stop:
-            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        spin_until_done(executor, sim, interrupted=lambda: bool(stop))
         code = sim.exit_code if not stop else 130
         # The run is over: every node keeps spinning until the recorder has drained its queue and closed.
         if recorder is not None:
             if stop:
                 recorder.on_signal()
-            while not recorder.done:
-                executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+            spin_until_done(executor, recorder)
         return code
     except NodeStartError as err:
         print(f"error: {err}", file=sys.stderr)

@@ -163,9 +163,6 @@ def node_environment(domain: int) -> dict:
     env = dict(os.environ)
     env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", PYTHONUNBUFFERED="1")
-    # Fast DDS's shared-memory transport lets a SIGKILLed reader stall or starve the others (Fast-DDS
-    # #5469); over loopback UDP the lockstep loop is as fast here (docs/architecture.md).
-    env.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
     return env
 
 

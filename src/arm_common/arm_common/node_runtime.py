@@ -2,7 +2,10 @@
 
 rclpy 7.1.6's EventsExecutor is twice as fast as the SingleThreadedExecutor here, but its `spin()` and
 `spin_once()` without a timeout never run a callback and leave the process deaf to SIGINT/SIGTERM
-(ROS_NOTES.md): every node therefore spins with `spin_once(timeout_sec=...)` in `run_node`.
+(ROS_NOTES.md), and its `spin()` takes no timeout. Every node therefore spins with
+`spin_until_future_complete(node.finished, timeout_sec=...)` (`spin_until_done`): it handles every event
+inside the executor until the node is done, returning only to let Python see signals; `spin_once` would
+return to Python after each event.
 """
 from __future__ import annotations
 
@@ -16,6 +19,7 @@ from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from arm_common.parameters import Param, ParameterError, validate
@@ -74,8 +78,17 @@ class LockstepNode(Node):
     def __init__(self, name: str, **node_options):
         # node_options: e.g. cli_args=["--ros-args", "--params-file", f] when composed in one process.
         super().__init__(name, automatically_declare_parameters_from_overrides=False, **node_options)
-        self.done = False
+        self.finished = Future()   # completed when the node is done: it ends the executor's spin at once
         self.exit_code = 0
+
+    @property
+    def done(self) -> bool:
+        return self.finished.done()
+
+    @done.setter
+    def done(self, value: bool) -> None:
+        if value and not self.finished.done():
+            self.finished.set_result(True)
 
     def close(self, ack_timeout_s: float = 3.0) -> None:
         """Before the process exits, let subscribers (the recorder above all) acknowledge what was sent."""
@@ -83,6 +96,13 @@ class LockstepNode(Node):
             return
         for pub in self.publishers:
             pub.wait_for_all_acked(Duration(seconds=ack_timeout_s))
+
+
+def spin_until_done(executor, node: LockstepNode, interrupted: Callable[[], bool] = lambda: False) -> None:
+    """Spin until `node` is done, rclpy is shut down or `interrupted()`; these are looked at every
+    SPIN_TIMEOUT_S, when the executor hands control back to Python (and its signal handlers)."""
+    while node.context.ok() and not node.done and not interrupted():
+        executor.spin_until_future_complete(node.finished, timeout_sec=SPIN_TIMEOUT_S)
 
 
 def run_node(factory: Callable[[], LockstepNode], args=None, own_signals: bool = False) -> int:
@@ -104,8 +124,7 @@ def run_node(factory: Callable[[], LockstepNode], args=None, own_signals: bool =
     try:
         node = factory()
         executor.add_node(node)
-        while rclpy.ok() and not node.done:
-            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        spin_until_done(executor, node)
         return node.exit_code
     except NodeStartError as err:
         print(f"error: {err}", file=sys.stderr)
