@@ -1,4 +1,4 @@
-"""The labelled policy law and the reference survive their standard messages bit for bit."""
+"""The labelled policy law and the reference survive their standard messages (as CDR bytes) bit for bit."""
 import math
 
 import numpy as np
@@ -6,7 +6,7 @@ import pytest
 
 pytest.importorskip("sensor_msgs.msg")
 
-from arm_common import messages  # noqa: E402
+from arm_common import cdr, messages  # noqa: E402
 from arm_common.motor_law import MotorLaw  # noqa: E402
 from arm_sim.flex2_model import JOINT_NAMES, MOTOR_NAMES  # noqa: E402
 
@@ -19,7 +19,8 @@ def test_policy_law_round_trip():
     rate[0::2] = law.reference[1::2]         # the rate of a position is its velocity
     rate[1::2] = rng.normal(size=4)
     law = MotorLaw(law.current, law.gain, law.reference, rate, 42.0)
-    msg = messages.law_message(123, JOINT_NAMES, MOTOR_NAMES, law)
+    msg = cdr.JointStateReader()(messages.law_message(123, JOINT_NAMES, MOTOR_NAMES, law))
+    assert msg.stamp_ns == 123
     assert "gain/motor1/link2" in msg.name and "current/motor2" in msg.name
     back = messages.law_from_message(msg, JOINT_NAMES, MOTOR_NAMES)
     for field in ("current", "gain", "reference", "reference_rate"):
@@ -28,11 +29,20 @@ def test_policy_law_round_trip():
 
 
 def test_zoh_law_has_no_gain_and_reference_round_trip():
-    msg = messages.law_message(5, JOINT_NAMES, MOTOR_NAMES, MotorLaw(current=np.array([1.0, 2.0])))
-    assert messages.law_from_message(msg, JOINT_NAMES, MOTOR_NAMES).gain is None
+    msg = cdr.JointStateReader()(messages.law_message(5, JOINT_NAMES, MOTOR_NAMES, MotorLaw(current=np.array([1.0, 2.0]))))
+    back = messages.law_from_message(msg, JOINT_NAMES, MOTOR_NAMES)
+    assert back.gain is None and np.array_equal(back.current, [1.0, 2.0]) and back.current_limit == math.inf
     x = np.arange(8.0)
     rate = np.zeros(8)
     rate[0::2], rate[1::2] = x[1::2], [9.0, 8.0, 7.0, 6.0]
-    ref = messages.reference_message(7, JOINT_NAMES, x, rate)
+    ref = cdr.TrajectoryReader()(messages.reference_message(7, JOINT_NAMES, x, rate))
     x_back, rate_back = messages.reference_vectors(ref, JOINT_NAMES)
     assert np.array_equal(x_back, x) and np.array_equal(rate_back, rate)
+
+
+def test_a_missing_labelled_entry_is_a_key_error():
+    msg = cdr.JointStateReader()(messages.joint_state(1, ["current/motor1"], [1.0], [0.0], [2.0]))
+    with pytest.raises(KeyError):
+        messages.law_from_message(msg, JOINT_NAMES, MOTOR_NAMES)
+    with pytest.raises(KeyError):
+        messages.state_vector(msg, JOINT_NAMES)

@@ -4,85 +4,15 @@ A 20 s run holds ~40 000 of these messages; decoding each into Python objects ta
 repeats (same joint names, same array lengths), so the first message gives the byte offsets of every field
 and the whole series is read as one numpy array. Messages whose layout differs are parsed one by one.
 
-CDR (XCDR1, little endian): a 4-byte encapsulation header, then fields aligned to their size relative to
-the end of that header; strings are uint32 length (with the NUL) + bytes; sequences are uint32 count +
-elements.
+The CDR layouts are `arm_common.cdr`'s, the ones the nodes write.
 """
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass
 
 import numpy as np
 
-_ORIGIN = 4   # alignment is relative to the end of the encapsulation header
-
-
-class _Cursor:
-    def __init__(self, data: bytes):
-        if data[:2] not in (b"\x00\x01", b"\x00\x03"):
-            raise ValueError("not little-endian CDR")
-        self.data, self.pos = data, _ORIGIN
-
-    def align(self, n: int) -> None:
-        self.pos += (-(self.pos - _ORIGIN)) % n
-
-    def u32(self) -> int:
-        self.align(4)
-        (v,) = struct.unpack_from("<I", self.data, self.pos)
-        self.pos += 4
-        return v
-
-    def i32(self) -> int:
-        self.align(4)
-        (v,) = struct.unpack_from("<i", self.data, self.pos)
-        self.pos += 4
-        return v
-
-    def string(self) -> str:
-        n = self.u32()
-        s = self.data[self.pos:self.pos + n - 1].decode()
-        self.pos += n
-        return s
-
-    def strings(self) -> list[str]:
-        return [self.string() for _ in range(self.u32())]
-
-    def doubles(self) -> tuple[int, int]:
-        """(offset, count) of a double sequence; the cursor moves past it."""
-        n = self.u32()
-        if n:
-            self.align(8)
-        offset = self.pos
-        self.pos += 8 * n
-        return offset, n
-
-
-@dataclass
-class Layout:
-    names: list[str]
-    arrays: list[tuple[int, int]]   # (offset, count) per double sequence, in field order
-    length: int
-    stamp_offset: int = _ORIGIN
-
-
-def joint_state_layout(data: bytes) -> Layout:
-    c = _Cursor(data)
-    c.i32(), c.u32(), c.string()
-    names = c.strings()
-    arrays = [c.doubles() for _ in range(3)]
-    return Layout(names, arrays, len(data))
-
-
-def trajectory_layout(data: bytes) -> Layout:
-    """A JointTrajectory with exactly one point: positions, velocities, accelerations, effort."""
-    c = _Cursor(data)
-    c.i32(), c.u32(), c.string()
-    names = c.strings()
-    if c.u32() != 1:
-        raise ValueError("expected a one-point JointTrajectory")
-    arrays = [c.doubles() for _ in range(4)]
-    return Layout(names, arrays, len(data))
+from arm_common.cdr import Layout, joint_state_layout, trajectory_layout  # noqa: F401  (the layouts `series` takes)
 
 
 def first_of_each_stamp(stamps: np.ndarray) -> np.ndarray:
@@ -129,4 +59,4 @@ def series(raws: list[bytes], layout_of) -> tuple[np.ndarray, list[str], list[np
         for k, (offset, n) in enumerate(lay.arrays):
             if n:
                 out[k][i] = np.frombuffer(raws[i], dtype="<f8", count=n, offset=offset)
-    return stamps, first.names, out
+    return stamps, list(first.names), out

@@ -98,7 +98,8 @@ class Watcher:
         from sensor_msgs.msg import JointState
         from trajectory_msgs.msg import JointTrajectory
 
-        from arm_common.node_runtime import stamp_ns
+        def stamp_ns(m):
+            return m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
         context = rclpy.context.Context()
         rclpy.init(context=context, domain_id=self.domain)
         node = rclpy.create_node("arm_watch", context=context)

@@ -10,112 +10,99 @@
     ``gain/<motor>/<joint>``  position = gain on the position error [A/rad], velocity = on the velocity error
     ``current/<motor>``       effort = held current [A]; position = current limit [A] (inf: none)
   The state order is (position, velocity) per joint, as in flex2's x = (θ1, θ̇1, θ2, θ̇2, …).
+
+Messages travel as their CDR bytes (`arm_common.cdr`): builders return bytes to publish, readers take the
+decoded `JointStateData` / `TrajectoryData` of a raw subscription. Name lookups are cached per name order.
 """
 from __future__ import annotations
 
-import math
+from functools import lru_cache
 
 import numpy as np
-from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from arm_common.node_runtime import set_stamp
+from arm_common import cdr
+from arm_common.cdr import JointStateData, TrajectoryData
 from arm_common.motor_law import MotorLaw
 
 
-def joint_state(t_ns: int, names, position=(), velocity=(), effort=()) -> JointState:
-    msg = JointState()
-    set_stamp(msg.header, t_ns)
-    msg.name = list(names)
-    msg.position = [float(v) for v in position]
-    msg.velocity = [float(v) for v in velocity]
-    msg.effort = [float(v) for v in effort]
-    return msg
+def joint_state(t_ns: int, names, position=(), velocity=(), effort=()) -> bytes:
+    return cdr.encode_joint_state(t_ns, names, position, velocity, effort)
 
 
-def state_message(t_ns: int, joints, x: np.ndarray, effort=()) -> JointState:
+def state_message(t_ns: int, joints, x: np.ndarray, effort=()) -> bytes:
     """A (position, velocity)-per-joint state vector as JointState."""
     return joint_state(t_ns, joints, x[0::2], x[1::2], effort)
 
 
-def state_vector(msg, joints) -> np.ndarray:
+@lru_cache(maxsize=256)
+def _rows(names: tuple[str, ...], wanted: tuple[str, ...]) -> np.ndarray:
+    """Where each of `wanted` sits in `names` (KeyError naming the first one missing)."""
+    index = {n: i for i, n in enumerate(names)}
+    return np.array([index[w] for w in wanted], dtype=np.intp)
+
+
+def state_vector(msg: JointStateData, joints) -> np.ndarray:
     """The (position, velocity)-per-joint vector of `joints` from a JointState (by name, any order)."""
-    index = {n: i for i, n in enumerate(msg.name)}
-    x = np.empty(2 * len(joints))
-    for k, j in enumerate(joints):
-        i = index[j]
-        x[2 * k], x[2 * k + 1] = msg.position[i], msg.velocity[i]
+    rows = _rows(msg.name, tuple(joints))
+    x = np.empty(2 * len(rows))
+    x[0::2], x[1::2] = msg.position[rows], msg.velocity[rows]
     return x
 
 
-def reference_message(t_ns: int, joints, x_ref, x_rate, effort=()) -> JointTrajectory:
-    msg = JointTrajectory()
-    set_stamp(msg.header, t_ns)
-    msg.joint_names = list(joints)
-    point = JointTrajectoryPoint()
-    point.positions = [float(v) for v in x_ref[0::2]]
-    point.velocities = [float(v) for v in x_ref[1::2]]
-    point.accelerations = [float(v) for v in x_rate[1::2]]
-    point.effort = [float(v) for v in effort]
-    msg.points = [point]
-    return msg
+def reference_message(t_ns: int, joints, x_ref, x_rate, effort=()) -> bytes:
+    x_ref, x_rate = np.asarray(x_ref, dtype=float), np.asarray(x_rate, dtype=float)
+    return cdr.encode_trajectory(t_ns, joints, x_ref[0::2], x_ref[1::2], x_rate[1::2], effort)
 
 
-def reference_vectors(msg, joints) -> tuple[np.ndarray, np.ndarray]:
+def reference_vectors(msg: TrajectoryData, joints) -> tuple[np.ndarray, np.ndarray]:
     """(x̃, dx̃/dt) from a one-point JointTrajectory; the rate of a position is its velocity."""
-    index = {n: i for i, n in enumerate(msg.joint_names)}
-    point = msg.points[0]
-    x, rate = np.empty(2 * len(joints)), np.empty(2 * len(joints))
-    for k, j in enumerate(joints):
-        i = index[j]
-        x[2 * k], x[2 * k + 1] = point.positions[i], point.velocities[i]
-        rate[2 * k], rate[2 * k + 1] = point.velocities[i], point.accelerations[i]
+    rows = _rows(msg.joint_names, tuple(joints))
+    x, rate = np.empty(2 * len(rows)), np.empty(2 * len(rows))
+    x[0::2], x[1::2] = msg.positions[rows], msg.velocities[rows]
+    rate[0::2], rate[1::2] = x[1::2], msg.accelerations[rows]
     return x, rate
 
 
-def currents(msg, motors) -> np.ndarray:
-    index = {n: i for i, n in enumerate(msg.name)}
-    return np.array([msg.effort[index[m]] for m in motors], dtype=float)
+def currents(msg: JointStateData, motors) -> np.ndarray:
+    return msg.effort[_rows(msg.name, tuple(motors))]
 
 
-def law_message(t_ns: int, joints, motors, law: MotorLaw) -> JointState:
-    names, pos, vel, eff = [], [], [], []
-    if law.gain is not None:
-        for k, j in enumerate(joints):
-            names.append(f"ref/{j}")
-            pos.append(law.reference[2 * k])
-            vel.append(law.reference[2 * k + 1])
-            eff.append(law.reference_rate[2 * k + 1])
-        for m, motor in enumerate(motors):
-            for k, j in enumerate(joints):
-                names.append(f"gain/{motor}/{j}")
-                pos.append(law.gain[m, 2 * k])
-                vel.append(law.gain[m, 2 * k + 1])
-                eff.append(0.0)
-    for m, motor in enumerate(motors):
-        names.append(f"current/{motor}")
-        pos.append(law.current_limit)
-        vel.append(0.0)
-        eff.append(law.current[m])
-    return joint_state(t_ns, names, pos, vel, eff)
+@lru_cache(maxsize=32)
+def _law_names(joints: tuple[str, ...], motors: tuple[str, ...], with_gain: bool) -> tuple[str, ...]:
+    names = ([f"ref/{j}" for j in joints] + [f"gain/{m}/{j}" for m in motors for j in joints]) if with_gain else []
+    return tuple(names + [f"current/{m}" for m in motors])
 
 
-def law_from_message(msg, joints, motors) -> MotorLaw:
+def law_message(t_ns: int, joints, motors, law: MotorLaw, flags=()) -> bytes:
+    """The labelled law; `flags` are extra names with zero entries (the driver's ``watchdog/<node>``)."""
+    joints, motors, flags = tuple(joints), tuple(motors), tuple(flags)
+    current = np.asarray(law.current, dtype=float)
+    limit, zeros, tail = np.full(len(motors), law.current_limit), np.zeros(len(motors)), np.zeros(len(flags))
+    names = _law_names(joints, motors, law.gain is not None) + flags
+    if law.gain is None:
+        return joint_state(t_ns, names, np.concatenate([limit, tail]), np.concatenate([zeros, tail]),
+                           np.concatenate([current, tail]))
+    gain = np.asarray(law.gain, dtype=float)
+    position = np.concatenate([law.reference[0::2], gain[:, 0::2].ravel(), limit, tail])
+    velocity = np.concatenate([law.reference[1::2], gain[:, 1::2].ravel(), zeros, tail])
+    effort = np.concatenate([law.reference_rate[1::2], np.zeros(gain[:, 0::2].size), current, tail])
+    return joint_state(t_ns, names, position, velocity, effort)
+
+
+def law_from_message(msg: JointStateData, joints, motors) -> MotorLaw:
     """Inverse of `law_message`. Raises KeyError when a labelled entry is missing."""
-    index = {n: i for i, n in enumerate(msg.name)}
-    current = np.array([msg.effort[index[f"current/{m}"]] for m in motors], dtype=float)
-    limit = min((msg.position[index[f"current/{m}"]] for m in motors), default=math.inf)
-    if f"ref/{joints[0]}" not in index:
+    joints, motors = tuple(joints), tuple(motors)
+    cur = _rows(msg.name, tuple(f"current/{m}" for m in motors))
+    current = msg.effort[cur]
+    limit = float(np.min(msg.position[cur])) if len(cur) else np.inf
+    if f"ref/{joints[0]}" not in msg.name:
         return MotorLaw(current=current, current_limit=limit)
+    ref = _rows(msg.name, tuple(f"ref/{j}" for j in joints))
+    gains = _rows(msg.name, tuple(f"gain/{m}/{j}" for m in motors for j in joints)).reshape(len(motors), len(joints))
     n = 2 * len(joints)
     reference, rate = np.empty(n), np.empty(n)
+    reference[0::2], reference[1::2] = msg.position[ref], msg.velocity[ref]
+    rate[0::2], rate[1::2] = msg.velocity[ref], msg.effort[ref]
     gain = np.empty((len(motors), n))
-    for k, j in enumerate(joints):
-        i = index[f"ref/{j}"]
-        reference[2 * k], reference[2 * k + 1] = msg.position[i], msg.velocity[i]
-        rate[2 * k], rate[2 * k + 1] = msg.velocity[i], msg.effort[i]
-        for m, motor in enumerate(motors):
-            g = index[f"gain/{motor}/{j}"]
-            gain[m, 2 * k], gain[m, 2 * k + 1] = msg.position[g], msg.velocity[g]
-    return MotorLaw(current=current, gain=gain, reference=reference, reference_rate=rate,
-                    current_limit=limit)
+    gain[:, 0::2], gain[:, 1::2] = msg.position[gains], msg.velocity[gains]
+    return MotorLaw(current=current, gain=gain, reference=reference, reference_rate=rate, current_limit=limit)

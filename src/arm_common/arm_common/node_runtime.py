@@ -22,6 +22,7 @@ from rclpy.parameter import Parameter
 from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from arm_common import cdr
 from arm_common.parameters import Param, ParameterError, validate
 
 # Every data topic of a run: reliable, so lockstep never loses a step; transient-local with a deep history,
@@ -64,10 +65,6 @@ def declare_parameters(node: Node, schema: Iterable[Param]) -> dict:
     return values
 
 
-def stamp_ns(msg) -> int:
-    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-
-
 def set_stamp(header, t_ns: int) -> None:
     header.stamp.sec, header.stamp.nanosec = divmod(int(t_ns), 1_000_000_000)
 
@@ -80,6 +77,7 @@ class LockstepNode(Node):
         super().__init__(name, automatically_declare_parameters_from_overrides=False, **node_options)
         self.finished = Future()   # completed when the node is done: it ends the executor's spin at once
         self.exit_code = 0
+        self.malformed: dict[str, int] = {}   # per topic: received bytes that are not the topic's CDR
 
     @property
     def done(self) -> bool:
@@ -89,6 +87,32 @@ class LockstepNode(Node):
     def done(self, value: bool) -> None:
         if value and not self.finished.done():
             self.finished.set_result(True)
+
+    # -- the per-step topics, read from their CDR bytes (arm_common.cdr) --------------------------------
+    def subscribe_joint_states(self, topic: str, callback: Callable[[cdr.JointStateData], None], qos=RUN_QOS):
+        from sensor_msgs.msg import JointState
+        return self._subscribe_raw(JointState, topic, cdr.JointStateReader(), callback, qos)
+
+    def subscribe_trajectory(self, topic: str, callback: Callable[[cdr.TrajectoryData], None], qos=RUN_QOS):
+        from trajectory_msgs.msg import JointTrajectory
+        return self._subscribe_raw(JointTrajectory, topic, cdr.TrajectoryReader(), callback, qos)
+
+    def subscribe_clock(self, callback: Callable[[int], None], qos=RUN_QOS):
+        """/clock as its stamp [ns]."""
+        from rosgraph_msgs.msg import Clock
+        return self._subscribe_raw(Clock, "/clock", cdr.stamp_of, callback, qos)
+
+    def _subscribe_raw(self, msg_type, topic, read, callback, qos):
+        def on_raw(raw: bytes):
+            try:
+                value = read(raw)
+            except ValueError as err:
+                # What a typed subscription would never deliver: dropped, counted and logged.
+                self.malformed[topic] = self.malformed.get(topic, 0) + 1
+                self.get_logger().error(f"malformed {topic} message dropped ({err})", throttle_duration_sec=1.0)
+                return
+            callback(value)
+        return self.create_subscription(msg_type, topic, on_raw, qos, raw=True)
 
     def close(self, ack_timeout_s: float = 3.0) -> None:
         """Before the process exits, let subscribers (the recorder above all) acknowledge what was sent."""
@@ -157,16 +181,14 @@ class ReferenceAheadNode(LockstepNode):
     """
 
     def start_reference(self, Ts: float) -> None:
-        from rosgraph_msgs.msg import Clock
         self._ts_ns = int(round(Ts * 1e9))
         self._sent_first = False
-        self.create_subscription(Clock, "/clock", self._on_clock, RUN_QOS)
+        self.subscribe_clock(self._on_clock)
 
     def publish_reference(self, t_ns: int) -> None:
         raise NotImplementedError
 
-    def _on_clock(self, msg) -> None:
-        t_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+    def _on_clock(self, t_ns: int) -> None:
         if not self._sent_first:
             self.publish_reference(t_ns)
             self._sent_first = True

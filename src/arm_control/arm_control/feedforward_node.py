@@ -2,10 +2,9 @@
 from __future__ import annotations
 
 from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import JointTrajectory
 
 from arm_common import messages
-from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for, stamp_ns
+from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for
 from arm_control.gravity_feedforward import feedforward_current
 from arm_control.parameters import FEEDFORWARD_PARAMETERS
 from arm_sim.flex2_model import JOINT_NAMES, MOTOR_NAMES, Flex2Params
@@ -17,12 +16,12 @@ class FeedforwardNode(LockstepNode):
         self.cfg = declare_parameters(self, FEEDFORWARD_PARAMETERS)
         self.params = Flex2Params.from_config(self.cfg)
         self.pub = self.create_publisher(JointState, "/arm/current/feedforward", RUN_QOS)
-        self.create_subscription(JointTrajectory, "/arm/reference", self.on_reference, RUN_QOS)
+        self.subscribe_trajectory("/arm/reference", self.on_reference)
 
     def on_reference(self, msg):
         x_ref, _ = messages.reference_vectors(msg, JOINT_NAMES)
         current = feedforward_current(self.params, self.cfg["feedforward"], x_ref)
-        self.pub.publish(messages.joint_state(stamp_ns(msg), MOTOR_NAMES, effort=current))
+        self.pub.publish(messages.joint_state(msg.stamp_ns, MOTOR_NAMES, effort=current))
 
 
 main = main_for(FeedforwardNode)

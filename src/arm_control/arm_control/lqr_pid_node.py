@@ -10,11 +10,10 @@ import json
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
-from trajectory_msgs.msg import JointTrajectory
 
 from arm_common import messages
 from arm_common.lockstep import StepResponder
-from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for, stamp_ns
+from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
 from arm_control import flex2_gains
 from arm_control.lqr_pid import LqrPid
 from arm_control.parameters import LQR_PID_PARAMETERS
@@ -42,17 +41,8 @@ class LqrPidNode(LockstepNode):
         record.update(K=K.tolist(), Ki=None if Ki is None else Ki.tolist(), command=c["command"])
         self.design_pub.publish(String(data=json.dumps(record)))
         self.get_logger().info(f"gains={c['gains']} K[0,0]={K[0, 0]:.6g} integral={c['integral']}")
-        self.create_subscription(JointState, "/joint_states", self.on_state, RUN_QOS)
-        self.create_subscription(JointTrajectory, "/arm/reference", self.on_reference, RUN_QOS)
-
-    def on_state(self, msg):
-        self.offer("state", msg)
-
-    def on_reference(self, msg):
-        self.offer("reference", msg)
-
-    def offer(self, name, msg):
-        self.responder.offer(name, stamp_ns(msg), msg)
+        self.subscribe_joint_states("/joint_states", lambda m: self.responder.offer("state", m.stamp_ns, m))
+        self.subscribe_trajectory("/arm/reference", lambda m: self.responder.offer("reference", m.stamp_ns, m))
 
     def respond(self, stamp, value):
         x = messages.state_vector(value["state"], JOINT_NAMES)

@@ -12,11 +12,10 @@ import json
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
-from trajectory_msgs.msg import JointTrajectory
 
 from arm_common import messages
 from arm_common.lockstep import StepResponder
-from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for, stamp_ns
+from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
 from arm_common.parameters import ParameterError
 from arm_control.rpp_controller import RppController
 from arm_control.rpp_parameters import RPP_CONTROLLER_PARAMETERS
@@ -41,11 +40,8 @@ class RppControllerNode(LockstepNode):
         design = {**self.controller.design(), "command": "zoh", "Ts": c["Ts"]}
         self.design_pub.publish(String(data=json.dumps(design)))
         self.get_logger().info(f"controller={c['controller']} model={c['model']}")
-        self.create_subscription(JointState, "/joint_states", lambda m: self.offer("state", m), RUN_QOS)
-        self.create_subscription(JointTrajectory, "/arm/reference", lambda m: self.offer("reference", m), RUN_QOS)
-
-    def offer(self, name, msg):
-        self.responder.offer(name, stamp_ns(msg), msg)
+        self.subscribe_joint_states("/joint_states", lambda m: self.responder.offer("state", m.stamp_ns, m))
+        self.subscribe_trajectory("/arm/reference", lambda m: self.responder.offer("reference", m.stamp_ns, m))
 
     def respond(self, stamp, value):
         state = value["state"]

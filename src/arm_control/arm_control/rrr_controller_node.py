@@ -8,11 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 from sensor_msgs.msg import JointState
-from trajectory_msgs.msg import JointTrajectory
 
 from arm_common import messages
 from arm_common.lockstep import StepResponder
-from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for, stamp_ns
+from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for
 from arm_control.rrr_computed_torque import ComputedTorquePD
 from arm_control.rrr_parameters import RRR_CONTROLLER_PARAMETERS
 from arm_sim.rrr_plant import JOINT_NAMES, MOTOR_NAMES, model_from_config
@@ -34,11 +33,8 @@ class RrrControllerNode(LockstepNode):
                                f"k_t={self.k_t:g} N m/A")
         self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
         self.responder = StepResponder(("state", "reference"), self.respond, self.pub.publish)
-        self.create_subscription(JointState, "/joint_states", lambda m: self.offer("state", m), RUN_QOS)
-        self.create_subscription(JointTrajectory, "/arm/reference", lambda m: self.offer("reference", m), RUN_QOS)
-
-    def offer(self, name, msg):
-        self.responder.offer(name, stamp_ns(msg), msg)
+        self.subscribe_joint_states("/joint_states", lambda m: self.responder.offer("state", m.stamp_ns, m))
+        self.subscribe_trajectory("/arm/reference", lambda m: self.responder.offer("reference", m.stamp_ns, m))
 
     def respond(self, stamp, value):
         q, qd = split(messages.state_vector(value["state"], JOINT_NAMES))

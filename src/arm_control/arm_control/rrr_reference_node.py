@@ -7,7 +7,6 @@ positions, velocities, accelerations = q, q̇, q̈ and effort = the planned inve
 from __future__ import annotations
 
 import numpy as np
-from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import JointTrajectory
 
 from arm_common import messages
@@ -33,10 +32,9 @@ class RrrReferenceNode(LockstepNode):
         self.get_logger().info(f"method={c['method']} mass_matrix={c['mass_matrix']} k={c['k']:.6g} "
                                f"alpha_1a={c['alpha_1a']:.6g} rad: E={tr.E:.4f} N m, tau_max={tr.tau_max.round(3)}")
         self.pub = self.create_publisher(JointTrajectory, "/arm/reference", RUN_QOS)
-        self.create_subscription(Clock, "/clock", self.on_clock, RUN_QOS)
+        self.subscribe_clock(self.on_clock)
 
-    def on_clock(self, msg: Clock):
-        t_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+    def on_clock(self, t_ns: int):
         tr = self.trajectory
         i = tr.index_at(t_ns * 1e-9)
         x_ref, rate = np.empty(6), np.empty(6)

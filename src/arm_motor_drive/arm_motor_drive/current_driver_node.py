@@ -13,17 +13,15 @@ from __future__ import annotations
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from sensor_msgs.msg import JointState
 
-import struct
 import time
 
 import numpy as np
 import rclpy
 
-from arm_common import messages
+from arm_common import cdr, messages
 from arm_common.lockstep import StampJoin
 from arm_common.motor_law import MotorLaw
-from arm_common.node_runtime import (RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for,
-                                     set_stamp, stamp_ns)
+from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for, set_stamp
 from arm_motor_drive.driver import CurrentDriver, DriverConfig
 from arm_motor_drive.electrical import PERIOD_QUANTITIES, ElectricalDrive, drive_from_config
 from arm_motor_drive.parameters import DRIVER_PARAMETERS
@@ -48,14 +46,17 @@ class CurrentDriverNode(LockstepNode):
             self.drive_pub = self.create_publisher(JointState, "/arm/drive", RUN_QOS)
             self.drive_names = [f"{q}/{m}" for q in PERIOD_QUANTITIES for m in self.motors]
         self.inputs = {"feedback": "/arm/current/feedback", "feedforward": "/arm/current/feedforward"}
-        for name in (n for n in self.join.required if n != "state"):   # the state comes raw, below
-            self.create_subscription(JointState, self.inputs[name], lambda m, n=name: self.offer(n, m), RUN_QOS)
+        for name in (n for n in self.join.required if n != "state"):
+            self.subscribe_joint_states(self.inputs[name], lambda m, n=name: self.offer(n, m))
         self.steps = 0
         self.reported_rejections = 0
         # Watchdog: the state of a step starts its clock; the stamp is read from the raw CDR header.
         self.waiting: tuple[int, float] | None = None
-        # An ideal drive needs only the stamp, read from the raw CDR header; an electrical one the motor velocity.
-        self.create_subscription(JointState, "/joint_states", self.on_state, RUN_QOS, raw=self.drive is None)
+        # An ideal drive needs only the state's stamp; an electrical one the motor velocity too.
+        if self.drive is None:
+            self._subscribe_raw(JointState, "/joint_states", cdr.stamp_of, lambda t: self.on_state(t, None), RUN_QOS)
+        else:
+            self.subscribe_joint_states("/joint_states", lambda m: self.on_state(m.stamp_ns, m))
         self.create_timer(min(0.05, c["watchdog_s"] / 4), self.on_watchdog)
 
     def electrical_drive(self, c) -> ElectricalDrive | None:
@@ -68,13 +69,13 @@ class CurrentDriverNode(LockstepNode):
         except ValueError as err:
             raise NodeStartError(f"current_driver: {err}") from err
 
-    def on_state(self, msg):
-        if self.drive is None:
-            sec, nsec = struct.unpack_from("<iI", msg, 4)
-            stamp, omega = sec * 1_000_000_000 + nsec, None
-        else:
-            stamp = stamp_ns(msg)
-            omega = np.array([msg.velocity[msg.name.index(m)] for m in self.motors])
+    def on_state(self, stamp: int, msg: cdr.JointStateData | None):
+        try:
+            omega = None if msg is None else messages.state_vector(msg, self.motors)[1::2]
+        except KeyError as err:
+            self.driver.counters.add("malformed")
+            self.get_logger().error(f"malformed state at stamp {stamp}: missing {err}")
+            omega = np.full(len(self.motors), np.nan)
         fresh = self.join.last_answered is None or stamp > self.join.last_answered
         if fresh and (self.waiting is None or self.waiting[0] != stamp):   # a re-sent state keeps its clock
             self.waiting = (stamp, time.monotonic())
@@ -99,13 +100,8 @@ class CurrentDriverNode(LockstepNode):
         text = (f"watchdog: no {', '.join(silent)} for t={stamp * 1e-9:.6f} s within {self.cfg['watchdog_s']} s "
                 f"(silent: {', '.join(nodes)}); safe command sent")
         self.get_logger().error(text)
-        out = self.command_message(stamp, law)
-        # Flag the command so the simulator applies it and ends the run naming the silent node.
-        width = len(out.name)
-        out.name = list(out.name) + [f"watchdog/{n}" for n in nodes]
-        for field in ("position", "velocity", "effort"):   # keep each array's length rule (full or empty)
-            values = list(getattr(out, field))
-            setattr(out, field, values + [0.0] * len(nodes) if len(values) == width else values)
+        # Flagged, so that the simulator applies it and ends the run naming the silent node.
+        out = self.command_message(stamp, law, flags=[f"watchdog/{n}" for n in nodes])
         self.join.answered(stamp, out)
         self.pub.publish(out)
         self.waiting = None
@@ -122,11 +118,12 @@ class CurrentDriverNode(LockstepNode):
             self.driver.counters.add("voltage_saturated_steps")
         return MotorLaw(current=r.i_mean, current_limit=law.current_limit)
 
-    def command_message(self, stamp, law: MotorLaw):
-        """The command to the sim: the labelled law (policy) or the currents (zoh)."""
+    def command_message(self, stamp, law: MotorLaw, flags=()) -> bytes:
+        """The command to the sim: the labelled law (policy) or the currents (zoh), and any flag entries."""
         if self.cfg["command"] == "policy":
-            return messages.law_message(stamp, self.joints, self.motors, law)
-        return messages.joint_state(stamp, self.motors, effort=law.current)
+            return messages.law_message(stamp, self.joints, self.motors, law, flags)
+        effort = np.concatenate([law.current, np.zeros(len(flags))])
+        return messages.joint_state(stamp, self.motors + tuple(flags), effort=effort)
 
     def decode(self, name, msg):
         if name == "feedforward":
@@ -136,7 +133,7 @@ class CurrentDriverNode(LockstepNode):
         return MotorLaw(current=messages.currents(msg, self.motors))
 
     def offer(self, name, msg, stamp=None, state_value=None):
-        stamp = stamp_ns(msg) if stamp is None else stamp
+        stamp = msg.stamp_ns if stamp is None else stamp
         try:
             value = state_value if name == "state" else self.decode(name, msg)
         except (KeyError, IndexError) as err:

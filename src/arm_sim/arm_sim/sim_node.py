@@ -20,9 +20,9 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from arm_common import messages
+from arm_common import cdr, messages
 from arm_common.motor_law import MotorLaw
-from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for, stamp_ns
+from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for
 from arm_sim.plants import make_plant, sim_schema
 from arm_sim.realtime import LoopTiming
 
@@ -60,7 +60,7 @@ class SimNode(LockstepNode):
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RUN_QOS)
         topic = "/arm/motor_command" if c["command"] == "policy" else "/arm/motor_current"
         self.command_topic = topic
-        self.create_subscription(JointState, topic, self.on_command, RUN_QOS)
+        self.subscribe_joint_states(topic, self.on_command)
         self.wait_for = [n for n in c["wait_for_nodes"].split(",") if n]
         self.started = False
         self.t_start = time.monotonic()
@@ -84,9 +84,7 @@ class SimNode(LockstepNode):
         t = self.t_ns(self.k)
         if self.realtime:
             self.timing.state_published(self.k, time.monotonic())
-        clock = Clock()
-        clock.clock.sec, clock.clock.nanosec = divmod(t, 1_000_000_000)
-        self.clock_pub.publish(clock)
+        self.clock_pub.publish(cdr.encode_clock(t))
         if current is None:
             current = np.zeros(len(self.plant.motor_names))
         position, velocity, effort = self.plant.measure(self.x, current)
@@ -131,11 +129,11 @@ class SimNode(LockstepNode):
             self.counts["_retries_this_step"] = self.counts.get("_retries_this_step", 0) + 1
             self.publish_state()
 
-    def on_command(self, msg: JointState):
+    def on_command(self, msg: cdr.JointStateData):
         if self.realtime:
             self.on_realtime_command(msg)
             return
-        if not self.started or self.done or stamp_ns(msg) != self.t_ns(self.k):
+        if not self.started or self.done or msg.stamp_ns != self.t_ns(self.k):
             self.counts["stale"] += 1
             return
         law = self.decode_command(msg)
@@ -151,7 +149,7 @@ class SimNode(LockstepNode):
         elif self.k >= self.n_steps:
             self.finish(0, "run complete")
 
-    def decode_command(self, msg: JointState) -> MotorLaw | None:
+    def decode_command(self, msg: cdr.JointStateData) -> MotorLaw | None:
         """The command's law, or None (counted) when it is malformed or not finite."""
         try:
             if self.cfg["command"] == "policy":
@@ -183,8 +181,8 @@ class SimNode(LockstepNode):
         self.publish_state(applied)
 
     # -- realtime -------------------------------------------------------------------------------------
-    def on_realtime_command(self, msg: JointState):
-        step = stamp_ns(msg) // self.ts_ns
+    def on_realtime_command(self, msg: cdr.JointStateData):
+        step = msg.stamp_ns // self.ts_ns
         law = self.decode_command(msg) if self.started and not self.done and step < self.n_steps else None
         if law is None:
             return

@@ -1,0 +1,275 @@
+"""CDR of the stack's per-step messages, written and read without rosidl message objects.
+
+Every step crosses five to seven messages between processes. Building a `sensor_msgs/JointState` in Python
+and converting it to C costs tens of µs (each array element is range-checked in Python), and so does the
+way back. Their layout repeats from step to step (the same names, the same array lengths), so a message is
+a cached template with the stamp and the doubles written in, and a received one is read by the byte
+offsets of its layout. Nodes publish the bytes (`Publisher.publish(bytes)`) and subscribe with `raw=True`;
+any ROS 2 tool reads them as the standard messages they are.
+
+CDR here is XCDR1, little endian: a 4-byte encapsulation header, then each field aligned to its size
+counted from the end of that header; a string is a uint32 length (with the NUL) and its bytes; a
+sequence is a uint32 count and its elements. Exact sizes: no padding after the last field (what Fast DDS
+puts on the wire, and what rosbags checks).
+"""
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+ENCAPSULATION = b"\x00\x01\x00\x00"   # CDR_LE, no options
+ORIGIN = 4                            # alignment counts from the end of the encapsulation header
+STAMP = struct.Struct("<iI")          # builtin_interfaces/Time at offset 4 of every stamped message
+_NS = 1_000_000_000
+
+
+def stamp_of(data: bytes) -> int:
+    """The stamp [ns] of a Clock, or of any message that starts with a std_msgs/Header."""
+    try:
+        sec, nsec = STAMP.unpack_from(data, ORIGIN)
+    except struct.error as err:
+        raise ValueError(f"malformed CDR ({len(data)} bytes): no stamp") from err
+    return sec * _NS + nsec
+
+
+class Cursor:
+    """Reads CDR field by field (the slow path: a layout not seen before)."""
+
+    def __init__(self, data: bytes):
+        if data[:2] not in (b"\x00\x01", b"\x00\x03"):
+            raise ValueError("not little-endian CDR")
+        self.data, self.pos = data, ORIGIN
+
+    def align(self, n: int) -> None:
+        self.pos += (-(self.pos - ORIGIN)) % n
+
+    def u32(self) -> int:
+        self.align(4)
+        (v,) = struct.unpack_from("<I", self.data, self.pos)
+        self.pos += 4
+        return v
+
+    def i32(self) -> int:
+        self.align(4)
+        (v,) = struct.unpack_from("<i", self.data, self.pos)
+        self.pos += 4
+        return v
+
+    def string(self) -> str:
+        n = self.u32()
+        s = self.data[self.pos:self.pos + n - 1].decode()
+        self.pos += n
+        return s
+
+    def strings(self) -> tuple[str, ...]:
+        return tuple(self.string() for _ in range(self.u32()))
+
+    def doubles(self) -> tuple[int, int]:
+        """(offset, count) of a double sequence; the cursor moves past it."""
+        n = self.u32()
+        if n:
+            self.align(8)
+        offset = self.pos
+        self.pos += 8 * n
+        return offset, n
+
+
+class _Builder:
+    """Writes CDR field by field into a template (once per layout)."""
+
+    def __init__(self):
+        self.buf = bytearray(ENCAPSULATION)
+
+    def align(self, n: int) -> None:
+        self.buf += bytes((-(len(self.buf) - ORIGIN)) % n)
+
+    def u32(self, v: int) -> None:
+        self.align(4)
+        self.buf += struct.pack("<I", v)
+
+    def string(self, s: str) -> None:
+        raw = s.encode()
+        self.u32(len(raw) + 1)
+        self.buf += raw + b"\x00"
+
+    def strings(self, items) -> None:
+        self.u32(len(items))
+        for s in items:
+            self.string(s)
+
+    def doubles(self, n: int) -> tuple[int, int]:
+        """Room for n doubles (zeros); their (offset, count)."""
+        self.u32(n)
+        if n:
+            self.align(8)
+        offset = len(self.buf)
+        self.buf += bytes(8 * n)
+        return offset, n
+
+    def header(self) -> None:
+        self.buf += bytes(8)    # stamp, written per message
+        self.string("")         # frame_id
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where a message's names and double arrays sit; everything else is structure that repeats."""
+    names: tuple[str, ...]
+    arrays: tuple[tuple[int, int], ...]   # (offset, count) per double sequence, in field order
+    length: int
+    stamp_offset: int = ORIGIN
+
+    def structure(self) -> tuple[tuple[int, int], ...]:
+        """Byte ranges that are neither the stamp nor array payload: equal in every message of this layout."""
+        cuts = sorted([(self.stamp_offset, self.stamp_offset + 8)] + [(o, o + 8 * n) for o, n in self.arrays])
+        ranges, start = [], 0
+        for a, b in cuts:
+            if a > start:
+                ranges.append((start, a))
+            start = max(start, b)
+        if start < self.length:
+            ranges.append((start, self.length))
+        return tuple(ranges)
+
+
+def joint_state_layout(data: bytes) -> Layout:
+    c = Cursor(data)
+    c.i32(), c.u32(), c.string()
+    names = c.strings()
+    arrays = tuple(c.doubles() for _ in range(3))
+    return Layout(names, arrays, len(data))
+
+
+def trajectory_layout(data: bytes) -> Layout:
+    """A JointTrajectory with exactly one point: positions, velocities, accelerations, effort."""
+    c = Cursor(data)
+    c.i32(), c.u32(), c.string()
+    names = c.strings()
+    if c.u32() != 1:
+        raise ValueError("expected a one-point JointTrajectory")
+    arrays = tuple(c.doubles() for _ in range(4))
+    return Layout(names, arrays, len(data))
+
+
+# -- writing ----------------------------------------------------------------------------------------------
+@lru_cache(maxsize=64)
+def _joint_state_template(names: tuple[str, ...], counts: tuple[int, int, int]) -> tuple[bytes, tuple]:
+    b = _Builder()
+    b.header()
+    b.strings(names)
+    arrays = tuple(b.doubles(n) for n in counts)
+    return bytes(b.buf), arrays
+
+
+@lru_cache(maxsize=64)
+def _trajectory_template(names: tuple[str, ...], counts: tuple[int, int, int, int]) -> tuple[bytes, tuple]:
+    b = _Builder()
+    b.header()
+    b.strings(names)
+    b.u32(1)                                  # one point
+    arrays = tuple(b.doubles(n) for n in counts)
+    b.align(4)
+    b.buf += bytes(8)                         # time_from_start = 0
+    return bytes(b.buf), arrays
+
+
+def _fill(template: bytes, arrays: tuple, t_ns: int, values) -> bytes:
+    buf = bytearray(template)
+    STAMP.pack_into(buf, ORIGIN, *divmod(int(t_ns), _NS))
+    for (offset, n), v in zip(arrays, values):
+        if n:
+            buf[offset:offset + 8 * n] = v.tobytes()
+    return bytes(buf)
+
+
+def _doubles(values) -> np.ndarray:
+    return np.ascontiguousarray(values, dtype="<f8").reshape(-1)
+
+
+def encode_joint_state(t_ns: int, names, position=(), velocity=(), effort=()) -> bytes:
+    values = (_doubles(position), _doubles(velocity), _doubles(effort))
+    template, arrays = _joint_state_template(tuple(names), tuple(len(v) for v in values))
+    return _fill(template, arrays, t_ns, values)
+
+
+def encode_trajectory(t_ns: int, names, positions=(), velocities=(), accelerations=(), effort=()) -> bytes:
+    values = (_doubles(positions), _doubles(velocities), _doubles(accelerations), _doubles(effort))
+    template, arrays = _trajectory_template(tuple(names), tuple(len(v) for v in values))
+    return _fill(template, arrays, t_ns, values)
+
+
+def encode_clock(t_ns: int) -> bytes:
+    return ENCAPSULATION + STAMP.pack(*divmod(int(t_ns), _NS))
+
+
+# -- reading ----------------------------------------------------------------------------------------------
+class LayoutCache:
+    """The layouts of one topic's messages, found once and then recognised by their structure bytes."""
+
+    LIMIT = 16
+
+    def __init__(self, layout_of):
+        self._layout_of = layout_of
+        self._known: dict[int, list[tuple[Layout, tuple, tuple]]] = {}
+
+    def layout(self, data: bytes) -> Layout:
+        for layout, ranges, parts in self._known.get(len(data), ()):
+            if all(data[a:b] == p for (a, b), p in zip(ranges, parts)):
+                return layout
+        try:
+            layout = self._layout_of(data)
+        except (struct.error, UnicodeDecodeError, IndexError) as err:
+            raise ValueError(f"malformed CDR ({len(data)} bytes): {err}") from err
+        if any(o + 8 * n > len(data) for o, n in layout.arrays):
+            raise ValueError(f"malformed CDR ({len(data)} bytes): an array runs past the end")
+        ranges = layout.structure()
+        entries = self._known.setdefault(len(data), [])
+        if len(entries) < self.LIMIT:
+            entries.append((layout, ranges, tuple(data[a:b] for a, b in ranges)))
+        return layout
+
+    def arrays(self, data: bytes) -> tuple[Layout, list[np.ndarray]]:
+        layout = self.layout(data)
+        return layout, [np.frombuffer(data, dtype="<f8", count=n, offset=o) for o, n in layout.arrays]
+
+
+@dataclass(frozen=True)
+class JointStateData:
+    """A received JointState: the fields the stack reads (arrays are read-only views of the bytes)."""
+    stamp_ns: int
+    name: tuple[str, ...]
+    position: np.ndarray
+    velocity: np.ndarray
+    effort: np.ndarray
+
+
+@dataclass(frozen=True)
+class TrajectoryData:
+    """A received one-point JointTrajectory."""
+    stamp_ns: int
+    joint_names: tuple[str, ...]
+    positions: np.ndarray
+    velocities: np.ndarray
+    accelerations: np.ndarray
+    effort: np.ndarray
+
+
+class JointStateReader:
+    def __init__(self):
+        self._cache = LayoutCache(joint_state_layout)
+
+    def __call__(self, data: bytes) -> JointStateData:
+        layout, arrays = self._cache.arrays(data)
+        return JointStateData(stamp_of(data), layout.names, *arrays)
+
+
+class TrajectoryReader:
+    def __init__(self):
+        self._cache = LayoutCache(trajectory_layout)
+
+    def __call__(self, data: bytes) -> TrajectoryData:
+        layout, arrays = self._cache.arrays(data)
+        return TrajectoryData(stamp_of(data), layout.names, *arrays)
