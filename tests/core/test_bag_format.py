@@ -554,6 +554,17 @@ def test_truncated_copy_reads_up_to_the_last_complete_chunk(bag, message_bytes, 
             pass
 
 
+def test_first_metadata_reads_the_record_without_the_messages(bag, tmp_path):
+    from arm_bringup.bag_reader import first_metadata
+    assert first_metadata(bag, "parameters") == {"Ts": "0.001", "mode": "zoh"}
+    assert first_metadata(_mcap_file(bag), "parameters") == {"Ts": "0.001", "mode": "zoh"}
+    assert first_metadata(bag, "no_such_record") is None
+    data = _mcap_file(bag).read_bytes()        # a killed recording still has its opening records
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[:len(data) // 2])
+    assert first_metadata(cut, "parameters") == {"Ts": "0.001", "mode": "zoh"}
+
+
 @pytest.mark.parametrize("cut", ["mid_header", "record_boundary", "zero_tail"])
 def test_read_bag_reports_each_kind_of_damage(bag, tmp_path, cut):
     data = _mcap_file(bag).read_bytes()

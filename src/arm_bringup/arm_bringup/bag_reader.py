@@ -333,6 +333,27 @@ class JointStateArrays:
         return iter((self.stamps_s, self.names, self.position, self.velocity, self.effort))
 
 
+def first_metadata(path: Path | str, name: str) -> dict[str, str] | None:
+    """The first metadata record called ``name`` in a bag directory or ``.mcap`` file, or None.
+
+    Walks the top-level records only (chunks stay compressed), so it costs milliseconds where
+    :func:`read_bag` costs a decoding of every message; a truncated file is read up to its last
+    complete record.
+    """
+    path = Path(path)
+    for file in (bag_files(path)[0] if path.is_dir() else [path]):
+        with open(file, "rb") as stream:
+            scan = scan_mcap(stream, file.stat().st_size)
+            stream.seek(0)
+            try:
+                for record in StreamReader(_Bounded(stream, scan.readable_end), emit_chunks=True).records:
+                    if isinstance(record, Metadata) and record.name == name:
+                        return dict(record.metadata)
+            except (EndOfFile, McapError):
+                continue
+    return None
+
+
 def joint_state_arrays(bag: Bag, topic: str) -> JointStateArrays:
     """Arrays of the ``sensor_msgs/msg/JointState`` messages on ``topic``, by header stamp."""
     if topic not in bag.messages:

@@ -18,7 +18,6 @@ import time
 from pathlib import Path
 
 from arm_bringup import scenarios, stacks, systems
-from arm_bringup.bag_reader import read_bag
 from arm_bringup.launcher import LaunchError, launch
 from arm_common.parameters import ParameterError
 
@@ -72,7 +71,7 @@ class ProgressBar:
 def analyse_and_write(path: Path, window=None, plots=True, system: str | None = None):
     """(report, its module): the analysis of the recording's system, written next to it."""
     if system is None:
-        system = systems.detect(read_bag(path, topics=["/joint_states"]))
+        system = systems.detect_recording(path)
     module = systems.report_module(system)
     return module.analyse_recording(path, window, plots), module
 

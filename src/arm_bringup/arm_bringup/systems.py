@@ -44,6 +44,16 @@ def report_module(name: str):
     return _load(system(name).report)
 
 
+def detect_recording(path) -> str:
+    """`detect` of a recording on disk, from its metadata alone when it has ours (no message is decoded)."""
+    from arm_bringup.bag_reader import first_metadata, read_bag
+    record = first_metadata(path, "arm_run")
+    if record is not None and "system" in record:
+        import json
+        return json.loads(record["system"])
+    return detect(read_bag(path, topics=["/joint_states"]))
+
+
 def detect(bag) -> str:
     """The system of a recording: from the run's metadata, else from the joint names of /joint_states."""
     for record in bag.metadata_named("arm_run"):
