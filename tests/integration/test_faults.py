@@ -52,6 +52,27 @@ def test_controller_killed_mid_run_watchdog_safe_current_and_clean_end(bags):
     assert any("watchdog" in d["message"] for d in rec.diagnostics if d["name"] == "current_driver")
 
 
+def test_controller_killed_in_real_time_watchdog_latches_the_safe_current_and_ends_the_run(bags):
+    # In real time the sim keeps ticking while lqr_pid is dead: new states must not restart the watchdog,
+    # and the safe command must reach the sim in time for a tick (so that it applies it and ends the run).
+    out = bags / "rtkill"
+    proc = start_run(out, "duration=60", "controller=pd", "command=zoh", "gains=dlqr", "variant=physical",
+                     "feedforward=physical", "Ts=0.005", "clock=realtime", "watchdog_s=0.5")
+    work = bags / ".rtkill.run"
+    wait_until(lambda: (work / "pids.json").exists() and sim_step(work) > 100, what="the run to tick")
+    os.kill(json.loads((work / "pids.json").read_text())["lqr_pid"], signal.SIGKILL)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 4, stderr
+    report = json.loads((out / "report.json").read_text())
+    assert "lqr_pid stopped answering" in report["sim_message"]
+    assert report["steps"] < 0.5 * 60 / 0.005      # ended by the watchdog, long before the run's end
+    rec = load_recording(out)
+    assert np.all(rec.motor_torque[-1] == 0.0)      # the step it applied had the safe (zero) current
+    assert rec.loop.held[-1] == 0                    # ... which arrived in time for its tick
+    watchdog = [d for d in rec.diagnostics if d["name"] == "current_driver" and "watchdog" in d["message"]]
+    assert watchdog and "lqr_pid" in watchdog[0]["message"]
+
+
 def start_run_in(domain, out, *sets):
     """A run in the given ROS_DOMAIN_ID (which the test joins), flex2 pd with a sampled dlqr loop."""
     return start_run(out, "controller=pd", "command=zoh", "Ts=0.001", "gains=dlqr", "variant=physical", *sets,

@@ -50,8 +50,11 @@ class CurrentDriverNode(LockstepNode):
             self.subscribe_joint_states(self.inputs[name], lambda m, n=name: self.offer(n, m))
         self.steps = 0
         self.reported_rejections = 0
-        # Watchdog: the state of a step starts its clock; the stamp is read from the raw CDR header.
+        # Watchdog: the oldest unanswered state starts the clock (a newer one, in real time, must not restart
+        # it); once it fires, every later state gets the flagged safe command at once (a latched fault).
         self.waiting: tuple[int, float] | None = None
+        self.latest_state: tuple[int, float] | None = None
+        self.tripped: list[str] | None = None
         # An ideal drive needs only the state's stamp; an electrical one the motor velocity too.
         if self.drive is None:
             self._subscribe_raw(JointState, "/joint_states", cdr.stamp_of, lambda t: self.on_state(t, None), RUN_QOS)
@@ -77,35 +80,47 @@ class CurrentDriverNode(LockstepNode):
             self.get_logger().error(f"malformed state at stamp {stamp}: missing {err}")
             omega = np.full(len(self.motors), np.nan)
         fresh = self.join.last_answered is None or stamp > self.join.last_answered
-        if fresh and (self.waiting is None or self.waiting[0] != stamp):   # a re-sent state keeps its clock
-            self.waiting = (stamp, time.monotonic())
+        if fresh:
+            if self.latest_state is None or stamp > self.latest_state[0]:
+                self.latest_state = (stamp, time.monotonic())
+            if self.waiting is None:   # a re-sent state keeps its clock
+                self.waiting = self.latest_state
+            if self.tripped is not None:
+                self.send_safe(stamp, omega)
+                return
         self.offer("state", None, stamp, omega)
 
     def on_watchdog(self):
         # Armed after the first completed step: before it, a silent input is DDS still matching, not a fault.
         if self.waiting is None or self.join.last_answered is None:
             return
-        stamp, since = self.waiting
-        if self.join.last_answered >= stamp:
+        oldest, since = self.waiting
+        if self.join.last_answered >= oldest:
             self.waiting = None
             return
-        if time.monotonic() - since < self.cfg["watchdog_s"]:
+        if self.tripped is not None or time.monotonic() - since < self.cfg["watchdog_s"]:
             return
+        # The newest state's step: in lockstep the same one; in real time the one the sim is on.
+        stamp = self.latest_state[0]
         have = self.join.pending.get(stamp, {})
         silent = [name for name in self.join.required if name not in have]
-        nodes = sorted({info.node_name for name in silent
-                        for info in self.get_publishers_info_by_topic(self.inputs[name])}) or silent
-        law = self.through_drive(stamp, self.driver.watchdog_law(self.cfg["watchdog_command"]), have.get("state"))
-        self.driver.counters.add("watchdog")
-        text = (f"watchdog: no {', '.join(silent)} for t={stamp * 1e-9:.6f} s within {self.cfg['watchdog_s']} s "
-                f"(silent: {', '.join(nodes)}); safe command sent")
+        self.tripped = sorted({info.node_name for name in silent
+                               for info in self.get_publishers_info_by_topic(self.inputs[name])}) or silent
+        text = (f"watchdog: no {', '.join(silent)} for t={oldest * 1e-9:.6f} s within {self.cfg['watchdog_s']} s "
+                f"(silent: {', '.join(self.tripped)}); safe command sent from t={stamp * 1e-9:.6f} s")
         self.get_logger().error(text)
-        # Flagged, so that the simulator applies it and ends the run naming the silent node.
-        out = self.command_message(stamp, law, flags=[f"watchdog/{n}" for n in nodes])
-        self.join.answered(stamp, out)
-        self.pub.publish(out)
+        self.send_safe(stamp, have.get("state"))
         self.waiting = None
         self.publish_diagnostics(stamp, DiagnosticStatus.ERROR, text)
+
+    def send_safe(self, stamp, omega):
+        """The safe command for a step, flagged so that the simulator applies it and ends the run naming the
+        silent nodes."""
+        law = self.through_drive(stamp, self.driver.watchdog_law(self.cfg["watchdog_command"]), omega)
+        self.driver.counters.add("watchdog")
+        out = self.command_message(stamp, law, flags=[f"watchdog/{n}" for n in self.tripped])
+        self.join.answered(stamp, out)
+        self.pub.publish(out)
 
     def through_drive(self, stamp, law: MotorLaw, omega) -> MotorLaw:
         """What reaches the motors: the law itself (ideal), or the armature's mean current over the step."""
@@ -151,6 +166,8 @@ class CurrentDriverNode(LockstepNode):
         self.join.answered(stamp, out)
         self.pub.publish(out)
         self.steps += 1
+        if self.waiting is not None and stamp >= self.waiting[0]:   # a newer state already waiting keeps its time
+            self.waiting = self.latest_state if self.latest_state[0] > stamp else None
         rejected = self.driver.counters["rejected"]
         if rejected != self.reported_rejections or self.steps % self.cfg["diagnostics_every"] == 0:
             level = DiagnosticStatus.WARN if rejected != self.reported_rejections else DiagnosticStatus.OK

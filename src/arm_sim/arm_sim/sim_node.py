@@ -39,6 +39,11 @@ def diagnostic(node_name: str, level: bytes, message: str, t_ns: int, values: di
     return arr
 
 
+def watchdog_flags(msg: cdr.JointStateData) -> list[str]:
+    """The nodes a command's ``watchdog/<node>`` entries name (the driver's safe command)."""
+    return [n.split("/", 1)[1] for n in msg.name if n.startswith("watchdog/")]
+
+
 class SimNode(LockstepNode):
     def __init__(self, **node_options):
         super().__init__("sim", **node_options)
@@ -73,6 +78,7 @@ class SimNode(LockstepNode):
             self.timing = LoopTiming(c["Ts"])
             self.timing_pub = self.create_publisher(JointState, "/arm/loop_timing", RUN_QOS)
             self.next_law: MotorLaw | None = None     # the command for the step being filled
+            self.next_silent: list[str] = []          # the nodes its watchdog flags name
             self.held_law: MotorLaw | None = None     # the last one applied
             self.closing_at: float | None = None
 
@@ -139,15 +145,18 @@ class SimNode(LockstepNode):
         law = self.decode_command(msg)
         if law is None:
             return
-        silent = [n.split("/", 1)[1] for n in msg.name if n.startswith("watchdog/")]
+        silent = watchdog_flags(msg)
         self.advance(law)
         if self.done:
             return
         if silent:
-            self.finish(EXIT_NO_ANSWER, f"{', '.join(silent)} stopped answering: the driver's watchdog sent the safe "
-                                        f"command for t={(self.k - 1) * self.cfg['Ts']:.6f} s; run ended")
+            self.end_on_watchdog(silent)
         elif self.k >= self.n_steps:
             self.finish(0, "run complete")
+
+    def end_on_watchdog(self, silent: list[str]) -> None:
+        self.finish(EXIT_NO_ANSWER, f"{', '.join(silent)} stopped answering: the driver's watchdog sent the safe "
+                                    f"command for t={(self.k - 1) * self.cfg['Ts']:.6f} s; run ended")
 
     def decode_command(self, msg: cdr.JointStateData) -> MotorLaw | None:
         """The command's law, or None (counted) when it is malformed or not finite."""
@@ -187,7 +196,7 @@ class SimNode(LockstepNode):
         if law is None:
             return
         if self.timing.command_arrived(step, time.monotonic(), self.k) and self.next_law is None:
-            self.next_law = law
+            self.next_law, self.next_silent = law, watchdog_flags(msg)
         else:
             self.counts["stale"] += 1
 
@@ -196,6 +205,7 @@ class SimNode(LockstepNode):
             return
         now = time.monotonic()
         law, held = self.next_law, self.next_law is None
+        silent = [] if held else self.next_silent
         if held:
             law = self.held_law if self.held_law is not None else MotorLaw(current=np.zeros(len(self.plant.motor_names)))
             if law.has_feedback:   # the drive goes on executing the old law: its reference moves on
@@ -207,6 +217,10 @@ class SimNode(LockstepNode):
         self.timing_pub.publish(messages.joint_state(self.t_ns(step), ["latency_s", "tick_late_s", "period_s", "held"],
                                                      effort=[latency, lateness, period, float(held)]))
         if self.done:
+            return
+        if silent:
+            self.tick_timer.cancel()
+            self.end_on_watchdog(silent)
             return
         if self.k >= self.n_steps:
             self.tick_timer.cancel()
