@@ -49,6 +49,7 @@ def test_composed_and_distributed_runs_give_identical_reports(bags):
     b = json.loads((bags / "comp" / "report.json").read_text())
     assert a["errors"] == b["errors"] and a["currents"] == b["currents"] and a["steps"] == b["steps"]
     assert {p.stem for p in (bags / "comp" / "run" / "logs").iterdir()} == {"composed"}
+    assert set(json.loads((bags / "comp" / "run" / "pids.json").read_text())) == {"composed"}
 
 
 def test_tables_change_when_a_recording_changes(bags):

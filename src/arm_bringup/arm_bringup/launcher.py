@@ -216,6 +216,7 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
             (work / "composed.json").write_text(json.dumps(manifest, indent=2))
             start(NodeSpec("arm_bringup", "composed", "composed", {}),
                   [str(find_executable("arm_bringup", "composed")), "--manifest", str(work / "composed.json")])
+            (work / "pids.json").write_text(json.dumps({"composed": procs[0].popen.pid}))
             code, message = _supervise(procs, procs[0], interrupted, progress)
             return _result(procs, code, message, lease.domain, t0, work)
         (work / "pids.json").write_text(json.dumps({p.name: p.popen.pid for p in procs}))
