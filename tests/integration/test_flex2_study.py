@@ -3,10 +3,6 @@ composed and distributed runs give identical numbers."""
 import json
 import shutil
 
-import numpy as np
-import pytest
-import yaml
-
 from arm_bringup.flex2_report import analyse_recording
 from arm_bringup.flex2_study import study_tables
 

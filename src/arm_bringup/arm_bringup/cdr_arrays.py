@@ -12,7 +12,7 @@ import struct
 
 import numpy as np
 
-from arm_common.cdr import Layout, joint_state_layout, trajectory_layout  # noqa: F401  (the layouts `series` takes)
+from arm_common.cdr import joint_state_layout, trajectory_layout  # noqa: F401  (the layouts `series` takes)
 
 
 def first_of_each_stamp(stamps: np.ndarray) -> np.ndarray:
