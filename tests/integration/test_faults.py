@@ -86,6 +86,7 @@ def test_nan_and_out_of_range_commands_are_rejected_counted_and_never_reach_the_
     out = bags / "nan"
     injector = Injector(run_domain, ["/arm/current/feedback"])
     ahead = 100                                  # steps: far more than one hop's delivery time
+    steps = 4000
     bad_values = [float("nan")] * 3 + [1e12] * 2
     sent = []
 
@@ -98,12 +99,14 @@ def test_nan_and_out_of_range_commands_are_rejected_counted_and_never_reach_the_
             sent.append(first)
     injector.on_clock = on_clock
     try:
-        proc = start_run_in(run_domain, out, "duration=1.0")
+        # Long enough (≥ 7 s of wall time at this machine's ~550 steps/s) for the injector to match the
+        # driver while the run goes on, however fast the loop has become.
+        proc = start_run_in(run_domain, out, f"duration={steps / 1000}")
         stdout, stderr = proc.communicate(timeout=300)
     finally:
         injector.close()
     assert proc.returncode == 0, stderr
-    assert sent and sent[0] + len(bad_values) < 1000, f"injected at step {sent}: too late for a 1000-step run"
+    assert sent and sent[0] + len(bad_values) < steps, f"injected at step {sent}: too late for a {steps}-step run"
     report = json.loads((out / "report.json").read_text())
     assert report["counts"]["rejected"] == len(bad_values)
     rec = load_recording(out)
@@ -193,7 +196,7 @@ def test_late_and_duplicated_messages_are_ignored_by_stamp(bags, run_domain):
             sent.append(t_ns)
     injector.on_clock = on_clock
     try:
-        proc = start_run_in(run_domain, bags / "late", "duration=1.0")
+        proc = start_run_in(run_domain, bags / "late", "duration=4.0")   # time for the injector to match
         stdout, stderr = proc.communicate(timeout=300)
     finally:
         injector.close()
@@ -203,6 +206,6 @@ def test_late_and_duplicated_messages_are_ignored_by_stamp(bags, run_domain):
     assert report["counts"]["stale"] >= 1
     rec = load_recording(bags / "late")
     twin = run_flex2(load("flex2-point").with_overrides(
-        {"controller": "pd", "command": "zoh", "Ts": 0.001, "duration": 1.0, "gains": "dlqr",
+        {"controller": "pd", "command": "zoh", "Ts": 0.001, "duration": 4.0, "gains": "dlqr",
          "variant": "physical"}).settings)
     assert np.array_equal(rec.x, twin.x)
