@@ -209,3 +209,36 @@ def test_late_and_duplicated_messages_are_ignored_by_stamp(bags, run_domain):
         {"controller": "pd", "command": "zoh", "Ts": 0.001, "duration": 4.0, "gains": "dlqr",
          "variant": "physical"}).settings)
     assert np.array_equal(rec.x, twin.x)
+
+
+def test_malformed_bytes_are_dropped_counted_and_reported(bags, run_domain):
+    """Bytes that are not the topic's CDR (a valid header, then a truncated body), sent to the driver and to
+    the sim mid-run: each is dropped before any step sees it, counted per topic on /diagnostics, and the
+    recording equals the numpy twin."""
+    garbage = b"\x00\x01\x00\x00" + b"\x07" * 9
+    injector = Injector(run_domain, ["/arm/current/feedback", "/arm/motor_current"])
+    sent = []
+
+    def on_clock(t_ns):
+        matched = (injector.matched("/arm/current/feedback", "current_driver")
+                   and injector.matched("/arm/motor_current", "sim"))
+        if t_ns >= 50_000_000 and matched and not sent:
+            injector.publish("/arm/current/feedback", garbage)
+            injector.publish("/arm/motor_current", garbage)
+            sent.append(t_ns)
+    injector.on_clock = on_clock
+    try:
+        proc = start_run_in(run_domain, bags / "garbage", "duration=4.0")   # time for the injector to match
+        stdout, stderr = proc.communicate(timeout=300)
+    finally:
+        injector.close()
+    assert proc.returncode == 0, stderr
+    assert sent, "the injector never saw the run pass 50 ms"
+    rec = load_recording(bags / "garbage")
+    last = {d["name"]: d["values"] for d in rec.diagnostics}
+    assert last["current_driver"]["malformed /arm/current/feedback"] == "1"
+    assert last["sim"]["malformed /arm/motor_current"] == "1"
+    twin = run_flex2(load("flex2-point").with_overrides(
+        {"controller": "pd", "command": "zoh", "Ts": 0.001, "duration": 4.0, "gains": "dlqr",
+         "variant": "physical"}).settings)
+    assert np.array_equal(rec.x, twin.x)

@@ -79,6 +79,10 @@ class LockstepNode(Node):
         self.exit_code = 0
         self.malformed: dict[str, int] = {}   # per topic: received bytes that are not the topic's CDR
 
+    def malformed_counts(self) -> dict[str, int]:
+        """The malformed-message counters as /diagnostics values (``malformed <topic>``)."""
+        return {f"malformed {topic}": n for topic, n in self.malformed.items()}
+
     @property
     def done(self) -> bool:
         return self.finished.done()

@@ -180,7 +180,8 @@ class CurrentDriverNode(LockstepNode):
     def publish_diagnostics(self, stamp, level, text):
         arr = DiagnosticArray()
         set_stamp(arr.header, stamp)
-        values = {"steps": self.steps, **self.driver.counters.values, **self.join.counters.values}
+        values = {"steps": self.steps, **self.driver.counters.values, **self.join.counters.values,
+                  **self.malformed_counts()}
         status = DiagnosticStatus(level=level, name="current_driver", message=text, hardware_id="arm_motor_drive")
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         arr.status = [status]

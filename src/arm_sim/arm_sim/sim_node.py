@@ -232,7 +232,7 @@ class SimNode(LockstepNode):
         level = DiagnosticStatus.OK if code == 0 else DiagnosticStatus.ERROR
         values = {"steps": self.k, "final_stamp_ns": self.t_ns(self.k), "wall_s": f"{wall:.3f}",
                   "steps_per_s": f"{self.k / wall:.1f}" if wall > 0 else "0", "exit_code": code,
-                  **{k: v for k, v in self.counts.items() if not k.startswith("_")},
+                  **{k: v for k, v in self.counts.items() if not k.startswith("_")}, **self.malformed_counts(),
                   **(self.timing.summary(self.k) if self.realtime else {}),
                   **getattr(self.plant, "statistics", lambda: {})()}
         self.diag_pub.publish(diagnostic("sim", level, message, self.t_ns(self.k), values))
