@@ -43,7 +43,7 @@ def test_joint_state_bytes_equal_the_reference_serialiser(names, counts):
     t_ns = 12_345_678_901
     ours = cdr.encode_joint_state(t_ns, names, pos, vel, eff)
     assert ours == reference_joint_state(t_ns, names, pos, vel, eff)
-    back = cdr.JointStateReader()(ours)
+    back = cdr.joint_state_reader()(ours)
     assert back.stamp_ns == t_ns and back.name == names
     for got, want in zip((back.position, back.velocity, back.effort), (pos, vel, eff)):
         assert np.array_equal(got, want)
@@ -56,7 +56,7 @@ def test_trajectory_bytes_equal_the_reference_serialiser(names, counts):
     arrays = [rng.normal(size=n) for n in counts]
     ours = cdr.encode_trajectory(2_000_000, names, *arrays)
     assert ours == reference_trajectory(2_000_000, names, *arrays)
-    back = cdr.TrajectoryReader()(ours)
+    back = cdr.trajectory_reader()(ours)
     assert back.stamp_ns == 2_000_000 and back.joint_names == names
     for got, want in zip((back.positions, back.velocities, back.accelerations, back.effort), arrays):
         assert np.array_equal(got, want)
@@ -69,7 +69,7 @@ def test_clock_bytes_and_stamp():
 
 
 def test_a_reader_tells_layouts_of_equal_length_apart():
-    read = cdr.JointStateReader()
+    read = cdr.joint_state_reader()
     first = cdr.encode_joint_state(1, ("ab", "cd"), [1.0, 2.0])
     swapped = cdr.encode_joint_state(2, ("cd", "ab"), [3.0, 4.0])     # same length, other names
     assert len(first) == len(swapped)
@@ -81,7 +81,7 @@ def test_a_reader_tells_layouts_of_equal_length_apart():
 
 def test_a_message_from_another_serialiser_reads_the_same():
     raw = reference_joint_state(9, ("m1", "m2"), [], [], [0.5, -0.25])
-    got = cdr.JointStateReader()(raw)
+    got = cdr.joint_state_reader()(raw)
     assert got.stamp_ns == 9 and got.name == ("m1", "m2") and np.array_equal(got.effort, [0.5, -0.25])
     assert got.position.size == 0
 
@@ -104,4 +104,4 @@ def test_rclpy_reads_our_bytes_as_the_standard_message():
 def test_truncated_bytes_are_a_value_error_not_a_crash(cut):
     whole = cdr.encode_joint_state(1, ("link1", "link2"), [1.0, 2.0], [3.0, 4.0])
     with pytest.raises(ValueError, match="malformed CDR"):
-        cdr.JointStateReader()(whole[:cut])
+        cdr.joint_state_reader()(whole[:cut])

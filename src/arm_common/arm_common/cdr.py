@@ -231,10 +231,6 @@ class LayoutCache:
             entries.append((layout, ranges, tuple(data[a:b] for a, b in ranges)))
         return layout
 
-    def arrays(self, data: bytes) -> tuple[Layout, list[np.ndarray]]:
-        layout = self.layout(data)
-        return layout, [np.frombuffer(data, dtype="<f8", count=n, offset=o) for o, n in layout.arrays]
-
 
 @dataclass(frozen=True)
 class JointStateData:
@@ -257,19 +253,21 @@ class TrajectoryData:
     effort: np.ndarray
 
 
-class JointStateReader:
-    def __init__(self):
-        self._cache = LayoutCache(joint_state_layout)
+class Reader:
+    """Decodes one topic's messages into `data_type` (stamp, names, then one array per double sequence)."""
 
-    def __call__(self, data: bytes) -> JointStateData:
-        layout, arrays = self._cache.arrays(data)
-        return JointStateData(stamp_of(data), layout.names, *arrays)
+    def __init__(self, layout_of, data_type):
+        self._cache, self._type = LayoutCache(layout_of), data_type
+
+    def __call__(self, data: bytes):
+        layout = self._cache.layout(data)
+        arrays = [np.frombuffer(data, dtype="<f8", count=n, offset=o) for o, n in layout.arrays]
+        return self._type(stamp_of(data), layout.names, *arrays)
 
 
-class TrajectoryReader:
-    def __init__(self):
-        self._cache = LayoutCache(trajectory_layout)
+def joint_state_reader() -> Reader:
+    return Reader(joint_state_layout, JointStateData)
 
-    def __call__(self, data: bytes) -> TrajectoryData:
-        layout, arrays = self._cache.arrays(data)
-        return TrajectoryData(stamp_of(data), layout.names, *arrays)
+
+def trajectory_reader() -> Reader:
+    return Reader(trajectory_layout, TrajectoryData)

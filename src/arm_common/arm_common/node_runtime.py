@@ -95,11 +95,11 @@ class LockstepNode(Node):
     # -- the per-step topics, read from their CDR bytes (arm_common.cdr) --------------------------------
     def subscribe_joint_states(self, topic: str, callback: Callable[[cdr.JointStateData], None], qos=RUN_QOS):
         from sensor_msgs.msg import JointState
-        return self._subscribe_raw(JointState, topic, cdr.JointStateReader(), callback, qos)
+        return self._subscribe_raw(JointState, topic, cdr.joint_state_reader(), callback, qos)
 
     def subscribe_trajectory(self, topic: str, callback: Callable[[cdr.TrajectoryData], None], qos=RUN_QOS):
         from trajectory_msgs.msg import JointTrajectory
-        return self._subscribe_raw(JointTrajectory, topic, cdr.TrajectoryReader(), callback, qos)
+        return self._subscribe_raw(JointTrajectory, topic, cdr.trajectory_reader(), callback, qos)
 
     def subscribe_clock(self, callback: Callable[[int], None], qos=RUN_QOS):
         """/clock as its stamp [ns]."""
