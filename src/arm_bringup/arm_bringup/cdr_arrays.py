@@ -8,11 +8,10 @@ The CDR layouts are `arm_common.cdr`'s, the ones the nodes write.
 """
 from __future__ import annotations
 
-import struct
-
 import numpy as np
 
 from arm_common.cdr import joint_state_layout, trajectory_layout  # noqa: F401  (the layouts `series` takes)
+from arm_common.cdr import stamp_of
 
 
 def first_of_each_stamp(stamps: np.ndarray) -> np.ndarray:
@@ -36,10 +35,9 @@ def series(raws: list[bytes], layout_of) -> tuple[np.ndarray, list[str], list[np
     if len(idx):
         block = np.frombuffer(b"".join(raws[i] for i in idx), dtype=np.uint8).reshape(len(idx), first.length)
         # Same length is not same layout: every byte but the stamp and the array payloads must match.
-        structural = np.ones(first.length, dtype=bool)
-        structural[first.stamp_offset:first.stamp_offset + 8] = False
-        for offset, n in first.arrays:
-            structural[offset:offset + 8 * n] = False
+        structural = np.zeros(first.length, dtype=bool)
+        for a, b in first.structure():
+            structural[a:b] = True
         alike = np.all(block[:, structural] == block[0, structural], axis=1)
         for i in idx[~alike]:
             same[i] = False
@@ -54,8 +52,7 @@ def series(raws: list[bytes], layout_of) -> tuple[np.ndarray, list[str], list[np
         lay = layout_of(raws[i])
         if lay.names != first.names:
             raise ValueError(f"message {i} changes the joint names: {lay.names} vs {first.names}")
-        sec, nsec = struct.unpack_from("<iI", raws[i], lay.stamp_offset)
-        stamps[i] = sec * 1_000_000_000 + nsec
+        stamps[i] = stamp_of(raws[i])
         for k, (offset, n) in enumerate(lay.arrays):
             if n:
                 out[k][i] = np.frombuffer(raws[i], dtype="<f8", count=n, offset=offset)
