@@ -23,7 +23,7 @@ from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from arm_common import cdr
-from arm_common.parameters import Param, ParameterError, validate
+from arm_common.parameters import Counters, Param, ParameterError, validate
 
 # Every data topic of a run: reliable, so lockstep never loses a step; transient-local with a deep history,
 # so a recorder or controller that matches a publisher a moment late still receives the first messages.
@@ -77,11 +77,11 @@ class LockstepNode(Node):
         super().__init__(name, automatically_declare_parameters_from_overrides=False, **node_options)
         self.finished = Future()   # completed when the node is done: it ends the executor's spin at once
         self.exit_code = 0
-        self.malformed: dict[str, int] = {}   # per topic: received bytes that are not the topic's CDR
+        self.malformed = Counters()   # per topic: received bytes that are not the topic's CDR
 
     def malformed_counts(self) -> dict[str, int]:
         """The malformed-message counters as /diagnostics values (``malformed <topic>``)."""
-        return {f"malformed {topic}": n for topic, n in self.malformed.items()}
+        return {f"malformed {topic}": n for topic, n in self.malformed.values.items()}
 
     @property
     def done(self) -> bool:
@@ -112,7 +112,7 @@ class LockstepNode(Node):
                 value = read(raw)
             except ValueError as err:
                 # What a typed subscription would never deliver: dropped, counted and logged.
-                self.malformed[topic] = self.malformed.get(topic, 0) + 1
+                self.malformed.add(topic)
                 self.get_logger().error(f"malformed {topic} message dropped ({err})", throttle_duration_sec=1.0)
                 return
             callback(value)
