@@ -153,13 +153,8 @@ def run_roles(roles: list[str], variant: str, seconds: float) -> int:
     return 0
 
 
-def cpu_s(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
 def run_variant(variant: str, seconds: float) -> dict:
-    from arm_bringup.launcher import DomainLease, node_environment
+    from arm_bringup.launcher import DomainLease, node_environment, process_cpu_s
     lease = DomainLease()
     env = node_environment(lease.domain)
     members = VARIANTS[variant][0]
@@ -173,7 +168,7 @@ def run_variant(variant: str, seconds: float) -> dict:
                                            stderr=open(Path(tmp) / f"{role}.log", "w"), text=True)
         try:
             out, _ = procs["sim"].communicate(timeout=seconds + 90)
-            cpu = {r: cpu_s(p.pid) for r, p in procs.items() if r != "sim" and p.poll() is None}
+            cpu = {r: process_cpu_s(p.pid) for r, p in procs.items() if r != "sim" and p.poll() is None}
         finally:
             for role, p in procs.items():
                 if p.poll() is None:

@@ -102,6 +102,12 @@ def write_params_file(path: Path, node: str, params: dict) -> None:
                                    sort_keys=True))
 
 
+def process_cpu_s(pid: int) -> float:
+    """CPU time (user + system, every thread) a live process has used so far [s]."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 @dataclass
 class Proc:
     spec: NodeSpec
@@ -117,8 +123,7 @@ class Proc:
                 if line.startswith("VmHWM:"):
                     self.peak_rss_kb = max(self.peak_rss_kb, int(line.split()[1]))
                     break
-            fields = open(f"/proc/{self.popen.pid}/stat").read().rsplit(")", 1)[1].split()
-            self.cpu_s = max(self.cpu_s, (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK"))
+            self.cpu_s = max(self.cpu_s, process_cpu_s(self.popen.pid))
         except (OSError, IndexError, ValueError):
             pass
 
