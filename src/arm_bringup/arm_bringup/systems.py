@@ -45,23 +45,17 @@ def report_module(name: str):
 
 
 def detect_recording(path) -> str:
-    """`detect` of a recording on disk, from its metadata alone when it has ours (no message is decoded)."""
+    """The system of a recording on disk: from the run's metadata (no message is decoded), else from the
+    joint names of its first /joint_states."""
+    import json
+
     from arm_bringup.bag_reader import first_metadata, read_bag
+    from arm_common.cdr import joint_state_layout
     record = first_metadata(path, "arm_run")
     if record is not None and "system" in record:
-        import json
         return json.loads(record["system"])
-    return detect(read_bag(path, topics=["/joint_states"]))
-
-
-def detect(bag) -> str:
-    """The system of a recording: from the run's metadata, else from the joint names of /joint_states."""
-    for record in bag.metadata_named("arm_run"):
-        if "system" in record:
-            import json
-            return json.loads(record["system"])
-    states = bag.messages.get("/joint_states", [])
-    names = set(states[0][1].name) if states else set()
+    states = read_bag(path, topics=(), raw_topics=("/joint_states",)).raw.get("/joint_states", [])
+    names = set(joint_state_layout(states[0][1]).names) if states else set()
     if {"link1", "link2", "motor1", "motor2"} <= names:
         return "flex2"
     raise ValueError("cannot tell the system of this recording (no arm_run metadata); pass --system")
