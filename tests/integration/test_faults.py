@@ -33,50 +33,78 @@ def sim_step(work):
     return int(hits[-1].split()[1].split("/")[0]) if hits else 0
 
 
-def test_controller_killed_mid_run_watchdog_safe_current_and_clean_end(bags):
-    out = bags / "kill"
-    proc = start_run(out, "duration=60", "controller=pd", "watchdog_s=1.0", "command=zoh", "Ts=0.0001")
-    work = bags / ".kill.run"
-    wait_until(lambda: (work / "pids.json").exists() and sim_step(work) > 200, what="the run to step")
+def kill_lqr_pid_mid_run(out, *sets, after_steps):
+    """A 60 s run whose lqr_pid is SIGKILLed once the sim is past `after_steps`; the watchdog must end it
+    (exit 4) with the safe (zero) current applied and said on /diagnostics. Returns (stderr, report, rec)."""
+    proc = start_run(out, "duration=60", "controller=pd", *sets)
+    work = out.parent / f".{out.name}.run"
+    wait_until(lambda: (work / "pids.json").exists() and sim_step(work) > after_steps, what="the run to step")
     os.kill(json.loads((work / "pids.json").read_text())["lqr_pid"], signal.SIGKILL)
-    stdout, stderr = proc.communicate(timeout=120)
+    _, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 4, stderr
     report = json.loads((out / "report.json").read_text())
     assert "lqr_pid stopped answering" in report["sim_message"]
-    assert "lqr_pid" in stderr and "exited with code -9" in stderr
     rec = load_recording(out)
-    assert len(rec.t) == report["steps"] + 1 and not rec.truncated
-    # The last step got the safe (zero) current: the sim's last state reports zero motor torque... of the
-    # step it applied; and the driver said so on /diagnostics.
+    # The sim's last state reports the motor torque of the step it applied: the safe (zero) current.
     assert np.all(rec.motor_torque[-1] == 0.0)
-    assert any("watchdog" in d["message"] for d in rec.diagnostics if d["name"] == "current_driver")
+    watchdog = [d for d in rec.diagnostics if d["name"] == "current_driver" and "watchdog" in d["message"]]
+    assert watchdog and "lqr_pid" in watchdog[0]["message"]
+    return stderr, report, rec
+
+
+def test_controller_killed_mid_run_watchdog_safe_current_and_clean_end(bags):
+    stderr, report, rec = kill_lqr_pid_mid_run(bags / "kill", "watchdog_s=1.0", "command=zoh", "Ts=0.0001",
+                                               after_steps=200)
+    assert "lqr_pid" in stderr and "exited with code -9" in stderr
+    assert len(rec.t) == report["steps"] + 1 and not rec.truncated
 
 
 def test_controller_killed_in_real_time_watchdog_latches_the_safe_current_and_ends_the_run(bags):
     # In real time the sim keeps ticking while lqr_pid is dead: new states must not restart the watchdog,
     # and the safe command must reach the sim in time for a tick (so that it applies it and ends the run).
-    out = bags / "rtkill"
-    proc = start_run(out, "duration=60", "controller=pd", "command=zoh", "gains=dlqr", "variant=physical",
-                     "feedforward=physical", "Ts=0.005", "clock=realtime", "watchdog_s=0.5")
-    work = bags / ".rtkill.run"
-    wait_until(lambda: (work / "pids.json").exists() and sim_step(work) > 100, what="the run to tick")
-    os.kill(json.loads((work / "pids.json").read_text())["lqr_pid"], signal.SIGKILL)
-    stdout, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 4, stderr
-    report = json.loads((out / "report.json").read_text())
-    assert "lqr_pid stopped answering" in report["sim_message"]
+    _, report, rec = kill_lqr_pid_mid_run(bags / "rtkill", "command=zoh", "gains=dlqr", "variant=physical",
+                                          "feedforward=physical", "Ts=0.005", "clock=realtime", "watchdog_s=0.5",
+                                          after_steps=100)
     assert report["steps"] < 0.5 * 60 / 0.005      # ended by the watchdog, long before the run's end
-    rec = load_recording(out)
-    assert np.all(rec.motor_torque[-1] == 0.0)      # the step it applied had the safe (zero) current
-    assert rec.loop.held[-1] == 0                    # ... which arrived in time for its tick
-    watchdog = [d for d in rec.diagnostics if d["name"] == "current_driver" and "watchdog" in d["message"]]
-    assert watchdog and "lqr_pid" in watchdog[0]["message"]
+    assert rec.loop.held[-1] == 0                    # the safe command arrived in time for its tick
+
+
+# flex2 pd with a sampled dlqr loop: the runs a test joins with its own participant, and their numpy twin.
+SAMPLED_RUN = {"controller": "pd", "command": "zoh", "Ts": 0.001, "gains": "dlqr", "variant": "physical"}
 
 
 def start_run_in(domain, out, *sets):
-    """A run in the given ROS_DOMAIN_ID (which the test joins), flex2 pd with a sampled dlqr loop."""
-    return start_run(out, "controller=pd", "command=zoh", "Ts=0.001", "gains=dlqr", "variant=physical", *sets,
+    """A SAMPLED_RUN in the given ROS_DOMAIN_ID (which the test joins)."""
+    return start_run(out, *(f"{k}={v}" for k, v in SAMPLED_RUN.items()), *sets,
                      env={"ARM_ROS_DOMAIN_ID": str(domain)})
+
+
+def sampled_twin(duration: float):
+    return run_flex2(load("flex2-point").with_overrides({**SAMPLED_RUN, "duration": duration}).settings)
+
+
+def once(ready, inject, after_ns=0):
+    """An injector's on_clock: on the first /clock at or after `after_ns` with `ready()` (the intended readers
+    have matched our writer), `inject(t_ns)` runs; `on_clock.sent` holds what it returned."""
+    def on_clock(t_ns):
+        if not on_clock.sent and t_ns >= after_ns and ready():
+            on_clock.sent.append(inject(t_ns))
+    on_clock.sent = []
+    return on_clock
+
+
+def run_injecting(domain, out, injector, on_clock, duration=4.0):
+    """A SAMPLED_RUN with `on_clock` on every /clock tick of the run; the run must end with exit code 0.
+
+    4 s (≥ 7 s of wall time at this machine's ~550 steps/s): time for the injector to match the run's
+    nodes while the run goes on, however fast the loop has become."""
+    injector.on_clock = on_clock
+    try:
+        proc = start_run_in(domain, out, f"duration={duration}")
+        _, stderr = proc.communicate(timeout=300)
+    finally:
+        injector.close()
+    assert proc.returncode == 0, stderr
 
 
 def test_nan_and_out_of_range_commands_are_rejected_counted_and_never_reach_the_plant(bags, run_domain):
@@ -88,24 +116,16 @@ def test_nan_and_out_of_range_commands_are_rejected_counted_and_never_reach_the_
     ahead = 100                                  # steps: far more than one hop's delivery time
     steps = 4000
     bad_values = [float("nan")] * 3 + [1e12] * 2
-    sent = []
 
-    def on_clock(t_ns):
-        if not sent and injector.matched("/arm/current/feedback", "current_driver", "recorder"):
-            first = t_ns // 1_000_000 + ahead
-            for i, value in enumerate(bad_values):
-                injector.publish("/arm/current/feedback", messages.joint_state(
-                    (first + i) * 1_000_000, ["motor1", "motor2"], effort=[value] * 2))
-            sent.append(first)
-    injector.on_clock = on_clock
-    try:
-        # Long enough (≥ 7 s of wall time at this machine's ~550 steps/s) for the injector to match the
-        # driver while the run goes on, however fast the loop has become.
-        proc = start_run_in(run_domain, out, f"duration={steps / 1000}")
-        stdout, stderr = proc.communicate(timeout=300)
-    finally:
-        injector.close()
-    assert proc.returncode == 0, stderr
+    def inject(t_ns):
+        first = t_ns // 1_000_000 + ahead
+        for i, value in enumerate(bad_values):
+            injector.publish("/arm/current/feedback", messages.joint_state(
+                (first + i) * 1_000_000, ["motor1", "motor2"], effort=[value] * 2))
+        return first
+    on_clock = once(lambda: injector.matched("/arm/current/feedback", "current_driver", "recorder"), inject)
+    run_injecting(run_domain, out, injector, on_clock, duration=steps / 1000)
+    sent = on_clock.sent
     assert sent and sent[0] + len(bad_values) < steps, f"injected at step {sent}: too late for a {steps}-step run"
     report = json.loads((out / "report.json").read_text())
     assert report["counts"]["rejected"] == len(bad_values)
@@ -182,33 +202,22 @@ def test_late_and_duplicated_messages_are_ignored_by_stamp(bags, run_domain):
     must equal the numpy twin, and the sim counts the stale command."""
     from arm_common import messages
     injector = Injector(run_domain, ["/joint_states", "/arm/motor_current"])
-    sent = []
 
-    def on_clock(t_ns):
-        matched = (injector.matched("/arm/motor_current", "sim", "recorder")
-                   and injector.matched("/joint_states", "lqr_pid", "current_driver", "recorder"))
-        if t_ns >= 50_000_000 and matched and not sent:
-            late = 20_000_000
-            injector.publish("/joint_states", messages.joint_state(
-                late, ["link1", "link2", "motor1", "motor2"], [9.0] * 4, [9.0] * 4, [0.0] * 4))
-            injector.publish("/arm/motor_current", messages.joint_state(late, ["motor1", "motor2"],
-                                                                        effort=[1e4, 1e4]))
-            sent.append(t_ns)
-    injector.on_clock = on_clock
-    try:
-        proc = start_run_in(run_domain, bags / "late", "duration=4.0")   # time for the injector to match
-        stdout, stderr = proc.communicate(timeout=300)
-    finally:
-        injector.close()
-    assert proc.returncode == 0, stderr
-    assert sent, "the injector never saw the run pass 50 ms"
+    def inject(t_ns):
+        late = 20_000_000
+        injector.publish("/joint_states", messages.joint_state(
+            late, ["link1", "link2", "motor1", "motor2"], [9.0] * 4, [9.0] * 4, [0.0] * 4))
+        injector.publish("/arm/motor_current", messages.joint_state(late, ["motor1", "motor2"], effort=[1e4, 1e4]))
+        return t_ns
+    on_clock = once(lambda: (injector.matched("/arm/motor_current", "sim", "recorder")
+                             and injector.matched("/joint_states", "lqr_pid", "current_driver", "recorder")),
+                    inject, after_ns=50_000_000)
+    run_injecting(run_domain, bags / "late", injector, on_clock)
+    assert on_clock.sent, "the injector never saw the run pass 50 ms"
     report = json.loads((bags / "late" / "report.json").read_text())
     assert report["counts"]["stale"] >= 1
     rec = load_recording(bags / "late")
-    twin = run_flex2(load("flex2-point").with_overrides(
-        {"controller": "pd", "command": "zoh", "Ts": 0.001, "duration": 4.0, "gains": "dlqr",
-         "variant": "physical"}).settings)
-    assert np.array_equal(rec.x, twin.x)
+    assert np.array_equal(rec.x, sampled_twin(4.0).x)
 
 
 def test_malformed_bytes_are_dropped_counted_and_reported(bags, run_domain):
@@ -217,28 +226,17 @@ def test_malformed_bytes_are_dropped_counted_and_reported(bags, run_domain):
     recording equals the numpy twin."""
     garbage = b"\x00\x01\x00\x00" + b"\x07" * 9
     injector = Injector(run_domain, ["/arm/current/feedback", "/arm/motor_current"])
-    sent = []
 
-    def on_clock(t_ns):
-        matched = (injector.matched("/arm/current/feedback", "current_driver")
-                   and injector.matched("/arm/motor_current", "sim"))
-        if t_ns >= 50_000_000 and matched and not sent:
-            injector.publish("/arm/current/feedback", garbage)
-            injector.publish("/arm/motor_current", garbage)
-            sent.append(t_ns)
-    injector.on_clock = on_clock
-    try:
-        proc = start_run_in(run_domain, bags / "garbage", "duration=4.0")   # time for the injector to match
-        stdout, stderr = proc.communicate(timeout=300)
-    finally:
-        injector.close()
-    assert proc.returncode == 0, stderr
-    assert sent, "the injector never saw the run pass 50 ms"
+    def inject(t_ns):
+        injector.publish("/arm/current/feedback", garbage)
+        injector.publish("/arm/motor_current", garbage)
+        return t_ns
+    on_clock = once(lambda: (injector.matched("/arm/current/feedback", "current_driver")
+                             and injector.matched("/arm/motor_current", "sim")), inject, after_ns=50_000_000)
+    run_injecting(run_domain, bags / "garbage", injector, on_clock)
+    assert on_clock.sent, "the injector never saw the run pass 50 ms"
     rec = load_recording(bags / "garbage")
     last = {d["name"]: d["values"] for d in rec.diagnostics}
     assert last["current_driver"]["malformed /arm/current/feedback"] == "1"
     assert last["sim"]["malformed /arm/motor_current"] == "1"
-    twin = run_flex2(load("flex2-point").with_overrides(
-        {"controller": "pd", "command": "zoh", "Ts": 0.001, "duration": 4.0, "gains": "dlqr",
-         "variant": "physical"}).settings)
-    assert np.array_equal(rec.x, twin.x)
+    assert np.array_equal(rec.x, sampled_twin(4.0).x)
