@@ -23,6 +23,7 @@ from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from arm_common import cdr
+from arm_common.lockstep import StepResponder
 from arm_common.parameters import Counters, Param, ParameterError, validate
 
 # Every data topic of a run: reliable, so lockstep never loses a step; transient-local with a deep history,
@@ -105,6 +106,14 @@ class LockstepNode(Node):
         """/clock as its stamp [ns]."""
         from rosgraph_msgs.msg import Clock
         return self._subscribe_raw(Clock, "/clock", cdr.stamp_of, callback, qos)
+
+    def answer_state_and_reference(self, respond, publish) -> StepResponder:
+        """A controller's inputs: /joint_states and /arm/reference paired by stamp; `respond(stamp, inputs)`
+        computes each step's answer once, and `publish` sends it (again for a re-sent state)."""
+        responder = StepResponder(("state", "reference"), respond, publish)
+        self.subscribe_joint_states("/joint_states", lambda m: responder.offer("state", m.stamp_ns, m))
+        self.subscribe_trajectory("/arm/reference", lambda m: responder.offer("reference", m.stamp_ns, m))
+        return responder
 
     def _subscribe_raw(self, msg_type, topic, read, callback, qos):
         def on_raw(raw: bytes):

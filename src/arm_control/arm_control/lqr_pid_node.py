@@ -12,7 +12,6 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from arm_common import messages
-from arm_common.lockstep import StepResponder
 from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
 from arm_control import flex2_gains
 from arm_control.lqr_pid import LqrPid
@@ -34,15 +33,13 @@ class LqrPidNode(LockstepNode):
                                  "(the published K_i belongs to the published K)") from err
         self.law = LqrPid(K, Ki, c["current_limit"])
         self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
-        self.responder = StepResponder(("state", "reference"), self.respond, self.pub.publish)
         # The design travels with the run: latched, so the recorder stores it whenever it joins.
         self.design_pub = self.create_publisher(String, "/arm/controller_design", RUN_QOS)
         record = {k: v for k, v in design.items() if k != "K"}
         record.update(K=K.tolist(), Ki=None if Ki is None else Ki.tolist(), command=c["command"])
         self.design_pub.publish(String(data=json.dumps(record)))
         self.get_logger().info(f"gains={c['gains']} K[0,0]={K[0, 0]:.6g} integral={c['integral']}")
-        self.subscribe_joint_states("/joint_states", lambda m: self.responder.offer("state", m.stamp_ns, m))
-        self.subscribe_trajectory("/arm/reference", lambda m: self.responder.offer("reference", m.stamp_ns, m))
+        self.answer_state_and_reference(self.respond, self.pub.publish)
 
     def respond(self, stamp, value):
         x = messages.state_vector(value["state"], JOINT_NAMES)

@@ -14,7 +14,6 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from arm_common import messages
-from arm_common.lockstep import StepResponder
 from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
 from arm_common.parameters import ParameterError
 from arm_control.rpp_controller import RppController
@@ -35,13 +34,11 @@ class RppControllerNode(LockstepNode):
             raise NodeStartError(f"rpp_controller: {err}") from err
         self.entries = measured_entries(self.controller.plant)
         self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
-        self.responder = StepResponder(("state", "reference"), self.respond, self.pub.publish)
         self.design_pub = self.create_publisher(String, "/arm/controller_design", RUN_QOS)
         design = {**self.controller.design(), "command": "zoh", "Ts": c["Ts"]}
         self.design_pub.publish(String(data=json.dumps(design)))
         self.get_logger().info(f"controller={c['controller']} model={c['model']}")
-        self.subscribe_joint_states("/joint_states", lambda m: self.responder.offer("state", m.stamp_ns, m))
-        self.subscribe_trajectory("/arm/reference", lambda m: self.responder.offer("reference", m.stamp_ns, m))
+        self.answer_state_and_reference(self.respond, self.pub.publish)
 
     def respond(self, stamp, value):
         state = value["state"]

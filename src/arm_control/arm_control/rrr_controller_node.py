@@ -1,8 +1,9 @@
 """`rrr_controller`: computed torque + PD, answering each /joint_states with the currents of the same stamp.
 
-State and reference of t_k are paired by stamp (StepResponder); the torque τ = M(q)(q̈_ref + K_d ė + K_p e) + c + g
-(`ComputedTorquePD`, the controller's model being the rigid arm) goes out on /arm/current/feedback as the
-motor currents i = τ / k_t (JointState over the motors, effort [A]). A re-sent state is answered from the cache.
+State and reference of t_k are paired by stamp (`answer_state_and_reference`); the torque
+τ = M(q)(q̈_ref + K_d ė + K_p e) + c + g (`ComputedTorquePD`, the controller's model being the rigid arm) goes
+out on /arm/current/feedback as the motor currents i = τ / k_t (JointState over the motors, effort [A]).
+A re-sent state is answered from the cache.
 """
 from __future__ import annotations
 
@@ -10,7 +11,6 @@ import numpy as np
 from sensor_msgs.msg import JointState
 
 from arm_common import messages
-from arm_common.lockstep import StepResponder
 from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for
 from arm_control.rrr_computed_torque import ComputedTorquePD
 from arm_control.rrr_parameters import RRR_CONTROLLER_PARAMETERS
@@ -32,9 +32,7 @@ class RrrControllerNode(LockstepNode):
         self.get_logger().info(f"computed torque + PD: kp={self.law.kp[0]:.6g}, kd={self.law.kd[0]:.6g}, "
                                f"k_t={self.k_t:g} N m/A")
         self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
-        self.responder = StepResponder(("state", "reference"), self.respond, self.pub.publish)
-        self.subscribe_joint_states("/joint_states", lambda m: self.responder.offer("state", m.stamp_ns, m))
-        self.subscribe_trajectory("/arm/reference", lambda m: self.responder.offer("reference", m.stamp_ns, m))
+        self.answer_state_and_reference(self.respond, self.pub.publish)
 
     def respond(self, stamp, value):
         q, qd = split(messages.state_vector(value["state"], JOINT_NAMES))
