@@ -38,7 +38,9 @@ def state_message(t_ns: int, joints, x: np.ndarray, effort=()) -> bytes:
 def _rows(names: tuple[str, ...], wanted: tuple[str, ...]) -> np.ndarray:
     """Where each of `wanted` sits in `names` (KeyError naming the first one missing)."""
     index = {n: i for i, n in enumerate(names)}
-    return np.array([index[w] for w in wanted], dtype=np.intp)
+    rows = np.array([index[w] for w in wanted], dtype=np.intp)
+    rows.setflags(write=False)   # shared by every caller through the cache
+    return rows
 
 
 def state_vector(msg: JointStateData, joints) -> np.ndarray:
