@@ -68,6 +68,7 @@ class SimNode(LockstepNode):
         self.subscribe_joint_states(topic, self.on_command)
         self.wait_for = [n for n in c["wait_for_nodes"].split(",") if n]
         self.started = False
+        self.ready_at: float | None = None   # when the graph was first ready (step 0 follows after the settle)
         self.t_start = time.monotonic()
         self.last_progress = time.monotonic()
         self.wall_start = None
@@ -107,13 +108,15 @@ class SimNode(LockstepNode):
     def on_poll(self):
         now = time.monotonic()
         if not self.started:
-            if self.ready():
+            if self.ready_at is None and self.ready():
+                self.ready_at = now
+            if self.ready_at is not None and now - self.ready_at >= self.cfg["start_settle_s"]:
                 self.started = True
                 self.wall_start = self.last_progress = now
                 self.publish_state()
                 if self.realtime:
                     self.tick_timer = self.create_timer(self.cfg["Ts"], self.on_tick)
-            elif now - self.t_start > self.cfg["start_timeout_s"]:
+            elif self.ready_at is None and now - self.t_start > self.cfg["start_timeout_s"]:
                 missing = sorted(set(self.wait_for) - set(self.get_node_names()))
                 self.finish(EXIT_NO_ANSWER, f"nodes never came up: {', '.join(missing)}")
             return

@@ -18,6 +18,7 @@ sim:
     m1: 1.0
     m2: 1.0
     retransmit_s: 0.5
+    start_settle_s: 0.5
     start_timeout_s: 60.0
     substeps: 10
     system: flex2
