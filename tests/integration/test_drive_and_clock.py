@@ -61,6 +61,7 @@ def test_realtime_clock_records_and_reports_the_loop_timing(bags):
     assert sum(rt["counts"].values()) == steps          # every step's command: on time, late, too late or lost
     rec = load_recording(bags / "rt")
     assert len(rec.loop.t) == steps and int(np.sum(rec.loop.held)) == rt["held_steps"]
+    assert rec.loop.held[0] == 0      # the wall clock starts once step 0 is answered: the loop is closed
     arrived = rec.loop.latency_s[np.isfinite(rec.loop.latency_s)]
     assert len(arrived) == steps - rt["held_steps"] and np.all(arrived > 0)
     assert set(rt["lockstep"]) == {"e1", "e3", "e5", "e7"}

@@ -6,9 +6,10 @@ One step: publish /clock and /joint_states for t_k, wait for the motor command s
 `retransmit_s`: the state is sent again (downstream nodes answer duplicates from their cache); within
 `answer_timeout_s`: the run ends, naming the nodes that left the graph.
 
-clock=realtime: the sim ticks on the wall clock every Ts instead and never waits; a command that misses its
-tick is not applied (the last one goes on), and /arm/loop_timing records each step's command latency, the
-tick's lateness and the period (`arm_sim.realtime`).
+clock=realtime: once the loop is closed (step 0 is answered, waited for as in lockstep) the sim ticks on
+the wall clock every Ts and never waits; a command that misses its tick is not applied (the last one goes
+on), and /arm/loop_timing records each step's command latency, the tick's lateness and the period
+(`arm_sim.realtime`).
 """
 from __future__ import annotations
 
@@ -82,6 +83,7 @@ class SimNode(LockstepNode):
             self.next_silent: list[str] = []          # the nodes its watchdog flags name
             self.held_law: MotorLaw | None = None     # the last one applied
             self.closing_at: float | None = None
+            self.tick_timer = None                    # the wall clock: started by step 0's command
 
     # -- lockstep -------------------------------------------------------------------------------------
     def t_ns(self, k: int) -> int:
@@ -114,8 +116,6 @@ class SimNode(LockstepNode):
                 self.started = True
                 self.wall_start = self.last_progress = now
                 self.publish_state()
-                if self.realtime:
-                    self.tick_timer = self.create_timer(self.cfg["Ts"], self.on_tick)
             elif self.ready_at is None and now - self.t_start > self.cfg["start_timeout_s"]:
                 missing = sorted(set(self.wait_for) - set(self.get_node_names()))
                 self.finish(EXIT_NO_ANSWER, f"nodes never came up: {', '.join(missing)}")
@@ -123,7 +123,7 @@ class SimNode(LockstepNode):
         if now - self.last_report > 0.5:
             self.last_report = now
             print(f"progress {self.k}/{self.n_steps}", flush=True)
-        if self.realtime:
+        if self.realtime and self.tick_timer is not None:
             if self.closing_at is not None and now >= self.closing_at:
                 self.finish(0, "run complete (realtime)")
             return
@@ -198,10 +198,20 @@ class SimNode(LockstepNode):
         law = self.decode_command(msg) if self.started and not self.done and step < self.n_steps else None
         if law is None:
             return
-        if self.timing.command_arrived(step, time.monotonic(), self.k) and self.next_law is None:
+        now = time.monotonic()
+        if self.timing.command_arrived(step, now, self.k) and self.next_law is None:
             self.next_law, self.next_silent = law, watchdog_flags(msg)
+            if self.tick_timer is None:
+                self.start_wall_clock(now)
         else:
             self.counts["stale"] += 1
+
+    def start_wall_clock(self, now: float) -> None:
+        # Only now is every node of the loop matched and answering: a clock started before (at the graph's
+        # readiness) would run the arm open-loop while a slow controller still starts, and the driver's
+        # watchdog, armed by the first answered step, would not cover it.
+        self.wall_start = now
+        self.tick_timer = self.create_timer(self.cfg["Ts"], self.on_tick)
 
     def on_tick(self):
         if self.done or self.closing_at is not None:
