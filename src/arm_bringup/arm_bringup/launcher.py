@@ -4,7 +4,8 @@ Each run gets a free ROS_DOMAIN_ID (1–100: a lock file for our own runs plus a
 participant holds the domain's port) and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST. Each node gets a ROS 2
 parameter file, its own process group and a log file under `<bag>/logs/`. The recorder starts first and
 the simulator last; when the simulator ends, the other nodes get SIGINT, the recorder closes the bag once
-their publishers are gone. SIGINT/SIGTERM to the launcher stop every node; a node that fails is named.
+their publishers are gone (or, when a node was killed, once every node has exited and its queue is
+drained). SIGINT/SIGTERM to the launcher stop every node; a node that fails is named.
 """
 from __future__ import annotations
 
@@ -227,10 +228,14 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
         (work / "pids.json").write_text(json.dumps({p.name: p.popen.pid for p in procs}))
         sim = procs[-1]
         code, message = _supervise(procs, sim, interrupted, progress)
-        for p in procs:
-            if p is not sim and p.spec.name != "recorder":
-                p.stop()
-        rec = procs[0]
+        sim_ended = sim.popen.poll() is not None
+        rec, nodes = procs[0], procs[1:]
+        for p in nodes:
+            p.stop()          # the sim too, when it did not end by itself
+        if not sim_ended or any(p.popen.returncode < 0 for p in nodes):
+            # The recorder waits for the sim's end of run and for the run's nodes to leave the DDS graph, where
+            # a killed one stays until its lease expires (about 20 s). Every node has exited: only drain.
+            rec.signal(signal.SIGINT)
         try:
             rec.popen.wait(RECORDER_TIMEOUT_S if not interrupted else STOP_TIMEOUT_S)
         except subprocess.TimeoutExpired:
