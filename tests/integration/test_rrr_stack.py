@@ -42,7 +42,11 @@ def test_case_1a_reproduces_table_4_from_the_recording(run_1a):
     assert np.max(np.abs(rec.tau_applied - ideal)) < 0.5
     assert report["E_applied"] == pytest.approx(report["E"], rel=5e-3)
     assert report["tracking"]["joint_max_rad"] < 1e-3 and report["tracking"]["ee_max_m"] < 2e-3
-    assert report["counts"] == {"rejected": 0, "saturated": 0, "stale": 0, "retransmits": 0}
+    # A loaded machine may make the sim re-send a state (a CI run under load re-sent state 0 four times while
+    # the driver still matched): each copy is recorded, and the offline equality above shows none was applied.
+    counts = report["counts"]
+    assert counts["rejected"] == counts["saturated"] == 0 and counts["stale"] <= counts["retransmits"]
+    assert read_bag(out, topics=["/joint_states"]).message_counts["/joint_states"] == 2002 + counts["retransmits"]
     assert "| published (Table 4) | 51.03 |" in proc.stdout
     assert {p.name for p in out.glob("*.png")} == {"torques.png", "arm_square.png", "tracking.png"}
     assert {p.stem for p in (out / "run" / "logs").iterdir()} == {
