@@ -46,6 +46,11 @@ def test_policy_run_records_a_bag_equal_to_the_numpy_twin(bags):
     # The nodes ran as separate processes: one log per process, the recorder's included.
     assert {p.stem for p in (out / "run" / "logs").iterdir()} == {
         "recorder", "reference", "lqr_pid", "feedforward", "current_driver", "sim"}
+    # Step 0 waited for the recorder to match every writer the nodes declared (arm_common.readiness).
+    ready = [l for l in (out / "run" / "logs" / "recorder.log").read_text().splitlines() if "ready: " in l]
+    assert len(ready) == 1 and all(f"{t}=1" in ready[0] for t in (
+        "/clock", "/joint_states", "/arm/reference", "/arm/current/feedback", "/arm/current/feedforward",
+        "/arm/motor_command")) and "/diagnostics=2" in ready[0]
 
 
 def test_bag_opens_with_rosbags_and_mcap_ros2(bags):

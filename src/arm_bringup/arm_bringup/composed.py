@@ -43,6 +43,8 @@ def run(manifest: list[dict]) -> int:
             node = factory(**options)
             nodes[entry["name"]] = node
             executor.add_node(node)
+        for node in nodes.values():
+            node.on_built()
         sim, recorder = nodes["sim"], nodes.get("recorder")
         spin_until_done(executor, sim, interrupted=lambda: bool(stop))
         code = sim.exit_code if not stop else 130

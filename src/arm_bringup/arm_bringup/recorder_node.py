@@ -1,5 +1,7 @@
 """`recorder`: subscribes to every topic of the run with raw=True and writes a rosbag2-compatible MCAP.
 
+It announces itself ready (`arm_common.readiness`) only once its reader of every recorded topic has matched
+as many writers as the run's nodes declare, so that the simulator's step 0 waits for it.
 The raw CDR bytes go to disk as received (no re-serialisation: rclpy pads some messages). The run's
 scenario and resolved parameters (the file `run_info` names) are stored as an MCAP metadata record.
 The recording ends when the simulator has reported the end of the run and every node of the run has left
@@ -23,6 +25,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile
 from arm_bringup.bag_writer import BagWriter, qos_profiles_yaml
 from arm_common.node_runtime import RUN_QOS, RUN_QOS_DEPTH, LockstepNode, declare_parameters, main_for
 from arm_common.parameters import Param
+from arm_common.readiness import unmatched
 
 RUN_TOPICS = {
     "/clock": Clock,
@@ -67,11 +70,16 @@ class RecorderNode(LockstepNode):
             self.writer.add_metadata("arm_run", {k: json.dumps(v) for k, v in info.items()})
             self.run_nodes = set(info.get("nodes", {}))
         self.topics = [t for t in c["topics"].split(",") if t]
+        self.readers = {}
         for topic in self.topics:
             msg_type = RUN_TOPICS[topic]
             type_name = f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
             self.writer.add_topic(topic, type_name, OFFERED_QOS)
-            self.create_subscription(msg_type, topic, self._writer_for(topic), RECORD_QOS, raw=True)
+            self.readers[topic] = self.create_subscription(msg_type, topic, self._writer_for(topic), RECORD_QOS,
+                                                           raw=True)
+        self.announced: dict[str, set[str]] = {}
+        self.subscribe_ready(lambda name, topics: self.announced.__setitem__(name, topics))
+        self.ready_pending: float | None = None   # since when it waits to announce itself
         self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, RUN_QOS)
         self.run_ended = False
         self.stop_requested = False
@@ -99,7 +107,23 @@ class RecorderNode(LockstepNode):
         self.interrupted = True
         self.stop_requested = True
 
+    def on_built(self) -> None:
+        self.ready_pending = time.monotonic()
+
+    def announce_when_matched(self) -> None:
+        matched = {t: r.get_publisher_count() for t, r in self.readers.items()}
+        missing = unmatched(self.announced, sorted(self.run_nodes - {self.get_name()}), matched)
+        if missing:
+            if time.monotonic() - self.ready_pending > 5.0:
+                self.get_logger().warning(f"not ready yet, waiting for: {missing}", throttle_duration_sec=5.0)
+            return
+        self.ready_pending = None
+        self.announce_ready()
+        self.get_logger().info("ready: writers matched " + ", ".join(f"{t}={n}" for t, n in matched.items() if n))
+
     def on_poll(self):
+        if self.ready_pending is not None:
+            self.announce_when_matched()
         if not self.wait_for_publishers:
             publishers_left = False
         elif self.run_nodes:       # the run's own nodes: another participant publishing must not hold us

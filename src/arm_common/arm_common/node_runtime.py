@@ -25,6 +25,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from arm_common import cdr
 from arm_common.lockstep import StepResponder
 from arm_common.parameters import Counters, Param, ParameterError, validate
+from arm_common.readiness import PUBLISHES_KEY, READY_TOPIC, parse_publishes, publishes_value
 
 # Every data topic of a run: reliable, so lockstep never loses a step; transient-local with a deep history,
 # so a recorder or controller that matches a publisher a moment late still receives the first messages.
@@ -79,6 +80,27 @@ class LockstepNode(Node):
         self.finished = Future()   # completed when the node is done: it ends the executor's spin at once
         self.exit_code = 0
         self.malformed = Counters()   # per topic: received bytes that are not the topic's CDR
+
+    def on_built(self) -> None:
+        """Called once the node is built, so every endpoint of it exists: announce it (the recorder defers)."""
+        self.announce_ready()
+
+    def announce_ready(self) -> None:
+        """Tell the run (on /arm/ready, transient-local) that this node is up and which topics it publishes."""
+        from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+        pub = self.create_publisher(DiagnosticStatus, READY_TOPIC, RUN_QOS)
+        topics = publishes_value(p.topic_name for p in self.publishers)
+        pub.publish(DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_name(), message="ready",
+                                     values=[KeyValue(key=PUBLISHES_KEY, value=topics)]))
+
+    def subscribe_ready(self, callback: Callable[[str, set[str]], None]):
+        """Every node's announcement: callback(node name, the topics it publishes)."""
+        from diagnostic_msgs.msg import DiagnosticStatus
+
+        def on_ready(msg):
+            value = next((v.value for v in msg.values if v.key == PUBLISHES_KEY), "")
+            callback(msg.name, parse_publishes(value))
+        return self.create_subscription(DiagnosticStatus, READY_TOPIC, on_ready, RUN_QOS)
 
     def malformed_counts(self) -> dict[str, int]:
         """The malformed-message counters as /diagnostics values (``malformed <topic>``)."""
@@ -161,6 +183,7 @@ def run_node(factory: Callable[[], LockstepNode], args=None, own_signals: bool =
     try:
         node = factory()
         executor.add_node(node)
+        node.on_built()
         spin_until_done(executor, node)
         return node.exit_code
     except NodeStartError as err:

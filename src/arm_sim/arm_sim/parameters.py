@@ -34,10 +34,11 @@ SIM_COMMON_PARAMETERS = (
     Param("duration", "float", 20.0, "simulated time of the run", "s", min=1e-6, max=1e5),
     Param("divergence_limit", "float", 1e4, "largest |state| before the run is declared diverged",
           "rad, rad/s", min=1.0, max=1e12),
-    Param("wait_for_nodes", "str", "", "comma-separated node names that must be up before step 0"),
+    Param("wait_for_nodes", "str", "", "comma-separated node names that must announce themselves ready on "
+          "/arm/ready before step 0"),
     Param("start_timeout_s", "float", 60.0, "longest wait for those nodes", "s", min=0.1, max=3600.0),
-    Param("start_settle_s", "float", 0.5, "once they are up, wait this long before step 0 so that every pair "
-          "of endpoints has matched (a transient-local reader that joins late can miss samples: Fast-DDS#3822)",
+    Param("start_settle_s", "float", 0.5, "once they are ready, wait this long before step 0 so that the writers "
+          "have matched the readers that matched them (a late-joining reader can miss samples: Fast-DDS#3822)",
           "s", min=0.0, max=60.0),
     Param("retransmit_s", "float", 0.5, "re-send the current state when no command came for this long",
           "s", min=0.01, max=60.0),

@@ -68,6 +68,8 @@ class SimNode(LockstepNode):
         self.command_topic = topic
         self.subscribe_joint_states(topic, self.on_command)
         self.wait_for = [n for n in c["wait_for_nodes"].split(",") if n]
+        self.ready_nodes: set[str] = set()        # the nodes that announced themselves (arm_common.readiness)
+        self.subscribe_ready(lambda name, _topics: self.ready_nodes.add(name))
         self.started = False
         self.ready_at: float | None = None   # when the graph was first ready (step 0 follows after the settle)
         self.t_start = time.monotonic()
@@ -100,8 +102,7 @@ class SimNode(LockstepNode):
         self.state_pub.publish(messages.joint_state(t, self.plant.joint_names, position, velocity, effort))
 
     def ready(self) -> bool:
-        names = set(self.get_node_names())
-        if any(n not in names for n in self.wait_for):
+        if any(n not in self.ready_nodes for n in self.wait_for):
             return False
         if self.wait_for and self.count_publishers(self.command_topic) < 1:
             return False
@@ -117,8 +118,10 @@ class SimNode(LockstepNode):
                 self.wall_start = self.last_progress = now
                 self.publish_state()
             elif self.ready_at is None and now - self.t_start > self.cfg["start_timeout_s"]:
-                missing = sorted(set(self.wait_for) - set(self.get_node_names()))
-                self.finish(EXIT_NO_ANSWER, f"nodes never came up: {', '.join(missing)}")
+                missing = set(self.wait_for) - self.ready_nodes
+                absent = sorted(missing - set(self.get_node_names()))
+                self.finish(EXIT_NO_ANSWER, f"nodes never ready: {', '.join(sorted(missing))} (not in the graph: "
+                                            f"{', '.join(absent) or 'none'})")
             return
         if now - self.last_report > 0.5:
             self.last_report = now
