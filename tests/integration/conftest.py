@@ -11,6 +11,12 @@ import yaml
 REPO = Path(__file__).resolve().parents[2]
 
 
+def topic_counts(bag) -> dict:
+    """Messages per topic, from the bag's metadata.yaml (checked against the MCAP by `validate_bag`)."""
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    return {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+
+
 def pytest_collection_modifyitems(config, items):
     if shutil.which("recorder") is None and not _installed("arm_bringup", "recorder"):
         skip = pytest.mark.skip(reason="workspace not built/sourced: run the tests with ./arm test")

@@ -2,20 +2,14 @@
 import json
 
 import numpy as np
-import yaml
 
 from arm_bringup.flex2_analysis import load_recording
 from arm_bringup.offline import run_flex2
 from arm_bringup.scenarios import load
 
-from conftest import arm, assert_refused_before_start
+from conftest import arm, assert_refused_before_start, topic_counts
 
 SAMPLED = {"command": "zoh", "gains": "dlqr", "variant": "physical", "feedforward": "physical"}
-
-
-def topic_counts(bag) -> dict:
-    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    return {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
 
 
 def sets(**settings):

@@ -11,7 +11,7 @@ from arm_bringup.rrr_stack import closed_loop_twin
 from arm_control.rrr_planning import run_case
 from arm_sim.rrr_model import RrrParams, inverse_dynamics
 
-from conftest import arm, assert_refused_before_start, validate_bag
+from conftest import arm, assert_refused_before_start, topic_counts, validate_bag
 
 SETTINGS = {"case": "1a", "mass_matrix": "published", "k_t": 0.5}
 
@@ -46,7 +46,7 @@ def test_case_1a_reproduces_table_4_from_the_recording(run_1a):
     # the driver still matched): each copy is recorded, and the offline equality above shows none was applied.
     counts = report["counts"]
     assert counts["rejected"] == counts["saturated"] == 0 and counts["stale"] <= counts["retransmits"]
-    assert read_bag(out, topics=["/joint_states"]).message_counts["/joint_states"] == 2002 + counts["retransmits"]
+    assert topic_counts(out)["/joint_states"] == 2002 + counts["retransmits"]
     assert "| published (Table 4) | 51.03 |" in proc.stdout
     assert {p.name for p in out.glob("*.png")} == {"torques.png", "arm_square.png", "tracking.png"}
     assert {p.stem for p in (out / "run" / "logs").iterdir()} == {
