@@ -78,7 +78,7 @@ class RecorderNode(LockstepNode):
             self.readers[topic] = self.create_subscription(msg_type, topic, self._writer_for(topic), RECORD_QOS,
                                                            raw=True)
         self.announced: dict[str, set[str]] = {}
-        self.subscribe_ready(lambda name, topics: self.announced.__setitem__(name, topics))
+        self.subscribe_ready(self.on_announced)
         self.ready_pending: float | None = None   # since when it waits to announce itself
         self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, RUN_QOS)
         self.run_ended = False
@@ -109,6 +109,9 @@ class RecorderNode(LockstepNode):
 
     def on_built(self) -> None:
         self.ready_pending = time.monotonic()
+
+    def on_announced(self, name: str, topics: set[str]) -> None:
+        self.announced[name] = topics
 
     def announce_when_matched(self) -> None:
         matched = {t: r.get_publisher_count() for t, r in self.readers.items()}

@@ -71,7 +71,7 @@ class SimNode(LockstepNode):
         self.ready_nodes: set[str] = set()        # the nodes that announced themselves (arm_common.readiness)
         self.subscribe_ready(lambda name, _topics: self.ready_nodes.add(name))
         self.started = False
-        self.ready_at: float | None = None   # when the graph was first ready (step 0 follows after the settle)
+        self.ready_at: float | None = None   # when ready() first held (step 0 follows after the settle)
         self.t_start = time.monotonic()
         self.last_progress = time.monotonic()
         self.wall_start = None
