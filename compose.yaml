@@ -27,7 +27,7 @@ services:
       - bash
       - -c
       - >-
-        eval "$$(./arm env)" && exec ros2_ws/install/arm_bringup/lib/arm_bringup/recorder --ros-args -r __node:=recorder --params-file src/arm_bringup/params/flex2-point/recorder.yaml
+        eval "$$(./arm env)" && exec ros2_ws/install/arm_recording/lib/arm_recording/recorder --ros-args -r __node:=recorder --params-file src/arm_bringup/params/flex2-point/recorder.yaml
   reference:
     <<: *node
     command:

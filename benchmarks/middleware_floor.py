@@ -50,7 +50,7 @@ def payloads() -> dict[str, object]:
 
     from arm_common import cdr, messages
     from arm_common.motor_law import MotorLaw
-    from arm_sim.flex2_model import JOINT_NAMES, MOTOR_NAMES
+    from arm_models.flex2.model import JOINT_NAMES, MOTOR_NAMES
     x, law = np.zeros(8), MotorLaw(current=np.zeros(2), gain=np.zeros((2, 8)), reference=np.zeros(8),
                                    reference_rate=np.zeros(8), current_limit=np.inf)
     return {"/clock": cdr.encode_clock,

@@ -23,7 +23,7 @@ def record(seconds: float, workdir: Path) -> dict:
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-    from arm_bringup.bag_reader import read_bag
+    from arm_recording.bag_reader import read_bag
     from arm_bringup.launcher import DomainLease, find_executable, node_environment, write_params_file
     from arm_common import messages
     from arm_common.node_runtime import RUN_QOS
@@ -33,7 +33,7 @@ def record(seconds: float, workdir: Path) -> dict:
     bag = workdir / f"rec_{int(seconds)}s"
     params = workdir / f"recorder_{int(seconds)}s.yaml"
     write_params_file(params, "recorder", {"bag": str(bag), "topics": ",".join(TOPICS)})
-    proc = subprocess.Popen([str(find_executable("arm_bringup", "recorder")), "--ros-args", "--params-file",
+    proc = subprocess.Popen([str(find_executable("arm_recording", "recorder")), "--ros-args", "--params-file",
                              str(params)], env=node_environment(lease.domain), stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     ctx = rclpy.context.Context()

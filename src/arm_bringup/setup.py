@@ -21,9 +21,14 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "recorder = arm_bringup.recorder_node:main",
             "arm = arm_bringup.cli:main",
             "composed = arm_bringup.composed:main"
+        ],
+        # The systems this package brings (arm_common.system): the one place each is registered.
+        "arm.systems": [
+            "flex2 = arm_bringup.systems.flex2:SYSTEM",
+            "rpp = arm_bringup.systems.rpp:SYSTEM",
+            "rrr = arm_bringup.systems.rrr:SYSTEM",
         ],
     },
 )

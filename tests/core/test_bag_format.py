@@ -40,9 +40,9 @@ from rosbags.highlevel import AnyReader, AnyReaderError  # noqa: E402
 from rosbags.rosbag2.metadata import parse_qos  # noqa: E402
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
-from arm_bringup import message_definitions as md  # noqa: E402
-from arm_bringup.bag_reader import joint_state_arrays, read_bag, scan_mcap  # noqa: E402
-from arm_bringup.bag_writer import (  # noqa: E402
+from arm_recording import message_definitions as md  # noqa: E402
+from arm_recording.bag_reader import joint_state_arrays, read_bag, scan_mcap  # noqa: E402
+from arm_recording.bag_writer import (  # noqa: E402
     BagWriter, dump_qos_profiles, qos_profile, qos_profiles_yaml)
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
@@ -393,7 +393,7 @@ def test_bag_layout_matches_rosbag2(bag, message_bytes, prefixes):
     with open(mcap_path, "rb") as f:
         reader = make_reader(f)
         header = reader.get_header()
-        assert header.profile == "ros2" and header.library.startswith("arm_bringup")
+        assert header.profile == "ros2" and header.library.startswith("arm_recording")
         summary = reader.get_summary()
         schemas = {s.name: s for s in summary.schemas.values()}
         channels = {c.topic: c for c in summary.channels.values()}
@@ -555,7 +555,7 @@ def test_truncated_copy_reads_up_to_the_last_complete_chunk(bag, message_bytes, 
 
 
 def test_first_metadata_reads_the_record_without_the_messages(bag, tmp_path):
-    from arm_bringup.bag_reader import first_metadata
+    from arm_recording.bag_reader import first_metadata
     assert first_metadata(bag, "parameters") == {"Ts": "0.001", "mode": "zoh"}
     assert first_metadata(_mcap_file(bag), "parameters") == {"Ts": "0.001", "mode": "zoh"}
     assert first_metadata(bag, "no_such_record") is None
@@ -596,7 +596,7 @@ def test_read_bag_accepts_a_file_killed_before_its_header(tmp_path, data):
 KILLED_WRITER = """
 import sys, time
 from pathlib import Path
-from arm_bringup.bag_writer import BagWriter, qos_profiles_yaml
+from arm_recording.bag_writer import BagWriter, qos_profiles_yaml
 bag_dir, prefix = Path(sys.argv[1]), sys.argv[2]
 writer = BagWriter(bag_dir, 4096, prefixes=[prefix] if prefix else None)
 writer.add_topic("/clock", "rosgraph_msgs/msg/Clock", qos_profiles_yaml(depth=1))
@@ -705,7 +705,7 @@ def test_serialize_message_pads_but_raw_bytes_are_exact(rclpy_raw_bytes):
 
 def test_qos_from_discovery_is_what_ros2_bag_record_stores(rclpy_node, rclpy_raw_bytes):
     """Discovered publisher QoS converts to rosbag2's profile: history unknown, depth 0."""
-    from arm_bringup.bag_writer import qos_profile_from_rclpy
+    from arm_recording.bag_writer import qos_profile_from_rclpy
     node, _, namespace = rclpy_node
     (info,) = node.get_publishers_info_by_topic(namespace + "/joint_states")
     profile = qos_profile_from_rclpy(info.qos_profile)

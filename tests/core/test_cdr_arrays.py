@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from arm_bringup import cdr_arrays
+from arm_recording import cdr_arrays
 
 rosbags_typesys = pytest.importorskip("rosbags.typesys")
 store = rosbags_typesys.get_typestore(rosbags_typesys.Stores.ROS2_JAZZY)

@@ -1,8 +1,8 @@
 """How the stacks configure the motor drive, before any process starts."""
 import pytest
 
-from arm_bringup.scenarios import load
-from arm_bringup.stacks import resolve
+from arm_common.scenarios import load
+from arm_common.system import resolve
 from arm_common.parameters import ParameterError
 
 

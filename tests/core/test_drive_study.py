@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from arm_bringup.flex2_drive_study import SWEEP, comparison_rows, comparison_table
+from arm_analysis.flex2.drive_study import SWEEP, comparison_rows, comparison_table
 
 
 def report(e1, drive=None):

@@ -17,7 +17,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from arm_bringup import params_export, scenarios, stacks
+from arm_bringup import params_export
+from arm_common import scenarios, system
 from arm_bringup.launcher import write_params_file
 
 REPO = Path(__file__).resolve().parents[2]
@@ -27,11 +28,11 @@ LAUNCH_DIR = REPO / "src" / "arm_bringup" / "launch"
 SHARE_PARAMS = f"$(find-pkg-share arm_bringup)/params/{SCENARIO}"
 
 
-def expected_nodes() -> list[stacks.NodeSpec]:
+def expected_nodes() -> list[system.NodeSpec]:
     """What `arm run flex2-point` starts (stacks.resolve), plus the recorder with bag bags/flex2-point."""
     scn = scenarios.load(SCENARIO)
-    recorder = stacks.NodeSpec("arm_bringup", "recorder", "recorder", {"bag": f"bags/{SCENARIO}"})
-    return [recorder] + stacks.resolve(scn.system, scn.settings)
+    recorder = system.NodeSpec("arm_recording", "recorder", "recorder", {"bag": f"bags/{SCENARIO}"})
+    return [recorder] + system.resolve(scn.system, scn.settings)
 
 
 def installed_executables() -> set[tuple[str, str]]:
@@ -245,7 +246,7 @@ def test_python_launch_file_takes_the_set_and_bag_arguments(monkeypatch):
     fake_launch_modules(monkeypatch)
     nodes = fake_nodes({"set": "controller=pd Ts=0.0005", "bag": "bags/mine"})
     scn = scenarios.load(SCENARIO).with_overrides({"controller": "pd", "Ts": 0.0005})
-    want = [("recorder", {"bag": "bags/mine"})] + [(s.name, s.params) for s in stacks.resolve(scn.system, scn.settings)]
+    want = [("recorder", {"bag": "bags/mine"})] + [(s.name, s.params) for s in system.resolve(scn.system, scn.settings)]
     assert [(n.kwargs["name"], n.kwargs["parameters"][0]) for n in nodes] == want
     with pytest.raises(ValueError, match="'Ts'"):
         fake_nodes({"set": "Ts=-1"})

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from arm_control import flex2_gains as fg
-from arm_sim import flex2_model as fm
+from arm_control.flex2 import gains as fg
+from arm_models.flex2 import model as fm
 
 
 def test_lqr_on_chapter3_A_reproduces_the_published_K():

@@ -1,4 +1,4 @@
-"""The implementability study (arm_bringup.flex2_implementability): the zoh limit of the published K, linear and
+"""The implementability study (arm_analysis.flex2.implementability): the zoh limit of the published K, linear and
 measured with the stack's numpy twin, and the dlqr design at practical periods."""
 import json
 import math
@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from arm_bringup import flex2_implementability as fi
-from arm_bringup.offline import run_flex2
-from arm_sim.flex2_model import Flex2Params
+from arm_analysis.flex2 import implementability as fi
+from arm_common.system import simulate
+from arm_models.flex2.model import Flex2Params
 
 POINT = fi.CASES[0]
 
@@ -64,7 +64,7 @@ def test_bisection_brackets_the_measured_limit():
     assert below["diverged_at"] is None
     assert fi._unstable(above, m["stable_metric"])
     # The same verdicts straight from run_flex2.
-    run_above = run_flex2({**settings, "command": "zoh", "gains": "published", "controller": "pd",
+    run_above = simulate("flex2", {**settings, "command": "zoh", "gains": "published", "controller": "pd",
                            "substeps": 1, "Ts": 1.25 * limit, "duration": horizon})
     assert run_above.diverged_at is not None
 

@@ -4,11 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from arm_bringup.flex2_analysis import compare, windowed_extremes
-from arm_control.gravity_feedforward import feedforward_current
-from arm_control.lqr_pid import LqrPid
-from arm_control.references import reference
-from arm_sim import flex2_model as fm
+from arm_analysis.flex2.analysis import compare, windowed_extremes
+from arm_control.flex2.feedforward import feedforward_current
+from arm_control.flex2.lqr_pid import LqrPid
+from arm_control.flex2.references import reference
+from arm_models.flex2 import model as fm
 
 
 def test_pd_current_is_K_times_the_error_and_the_policy_law_carries_K():

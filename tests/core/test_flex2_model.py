@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from arm_sim import flex2_model as fm
+from arm_models.flex2 import model as fm
 
 
 def energy(p, x):

@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from arm_bringup.flex2_analysis import Flex2Recording, analyse
-from arm_bringup.flex2_report import markdown, plots
-from arm_bringup.flex2_study import reduction_pct, study_tables
+from arm_analysis.flex2.analysis import Flex2Recording, analyse
+from arm_analysis.flex2.report import markdown, plots
+from arm_analysis.flex2.study import reduction_pct, study_tables
 
 
 def synthetic_recording(offset=0.0):

@@ -8,7 +8,7 @@ pytest.importorskip("sensor_msgs.msg")
 
 from arm_common import cdr, messages  # noqa: E402
 from arm_common.motor_law import MotorLaw  # noqa: E402
-from arm_sim.flex2_model import JOINT_NAMES, MOTOR_NAMES  # noqa: E402
+from arm_models.flex2.model import JOINT_NAMES, MOTOR_NAMES  # noqa: E402
 
 
 def test_policy_law_round_trip():

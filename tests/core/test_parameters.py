@@ -3,7 +3,9 @@ import math
 import pytest
 
 from arm_common.parameters import Param, ParameterError, check, markdown_table, validate
-from arm_sim.parameters import SIM_PARAMETERS
+from arm_sim.parameters import sim_schema
+
+SIM_PARAMETERS = sim_schema("flex2")
 
 
 def test_defaults_fill_in_and_ints_pass_as_floats():

@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from arm_bringup.flex2_published import TABLE3
-from arm_sim import flex2_model as fm
+from arm_analysis.flex2.published import TABLE3
+from arm_models.flex2 import model as fm
 
 
 def balance_residuals(column):

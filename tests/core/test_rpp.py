@@ -6,17 +6,17 @@ import pytest
 import scipy.signal as sig
 from scipy.integrate import solve_ivp
 
-from arm_control.pid_forms import (
+from arm_control.rpp.pid_forms import (
     FORMS, TABLE2_GAINS, DiscretePid, PidGains, parallel_to_series, pid_tf, printed_parallel_gains,
     printed_parallel_tf, printed_parallel_to_series, printed_series_gains, printed_series_tf,
     series_to_parallel, textbook_parallel_gains, textbook_parallel_tf, textbook_series_gains,
     textbook_series_tf)
-from arm_control.rpp_experiment import PID_FORM_OF, make_law, simulate_step
-from arm_control.rpp_lqr import (
+from arm_control.rpp.experiment import PID_FORM_OF, make_law, simulate_step
+from arm_control.rpp.lqr import (
     PUBLISHED_GAINS, equilibrium, implied_control_weight, lqr_gain, printed_weights, published_tracker,
     relative_gain_error, reproducing_weights)
-from arm_control.step_metrics import step_metrics
-from arm_sim.rpp_model import (
+from arm_analysis.step_metrics import step_metrics
+from arm_models.rpp.model import (
     JOINT_NAMES, TRANSFER_FUNCTIONS, RppParams, RppPlant, forward_kinematics, joint_matrices,
     printed_forward_kinematics)
 

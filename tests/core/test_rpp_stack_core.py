@@ -6,17 +6,20 @@ import math
 import numpy as np
 import pytest
 
-from arm_bringup import rpp_report, scenarios, stacks
-from arm_bringup.rpp_report import RppRecording, analyse, joint_step, markdown
+from arm_analysis.rpp import report as rpp_report
+
+from arm_common import scenarios, system
+from arm_analysis.rpp.report import RppRecording, analyse, joint_step, markdown
 from arm_common.motor_law import MotorLaw
 from arm_common.parameters import ParameterError
-from arm_control.rpp_controller import CONTROLLERS, DESIGN_MODEL, RppController, check_model
-from arm_control.rpp_experiment import simulate_step
-from arm_control.rpp_lqr import PUBLISHED_GAINS
-from arm_control.step_metrics import step_metrics
+from arm_control.rpp.controller import CONTROLLERS, DESIGN_MODEL, RppController, check_model
+from arm_control.rpp.experiment import simulate_step
+from arm_control.rpp.lqr import PUBLISHED_GAINS
+from arm_analysis.step_metrics import step_metrics
 from arm_motor_drive.driver import CurrentDriver, DriverConfig
-from arm_sim.rpp_model import JOINT_NAMES, RppParams
-from arm_sim.rpp_plant import RppSimPlant, measured_entries, state_from_measurement
+from arm_models.rpp.model import JOINT_NAMES, RppParams
+from arm_models.rpp.parameters import measured_entries, state_from_measurement
+from arm_sim.rpp.plant import RppSimPlant
 
 TS = 1e-3
 
@@ -115,7 +118,7 @@ def settings(**overrides):
 
 
 def test_rpp_nodes_wire_the_generic_driver_in_zoh():
-    nodes = {n.name: n for n in stacks.resolve("rpp", settings(controller="lqr"))}
+    nodes = {n.name: n for n in system.resolve("rpp", settings(controller="lqr"))}
     assert list(nodes) == ["rpp_reference", "rpp_controller", "current_driver", "sim"]
     sim, driver = nodes["sim"].params, nodes["current_driver"].params
     assert sim["system"] == "rpp" and sim["command"] == "zoh" and driver["command"] == "zoh"
@@ -123,21 +126,21 @@ def test_rpp_nodes_wire_the_generic_driver_in_zoh():
     assert driver["motors"] == "motor1,motor2,motor3" and driver["use_feedforward"] is False
     assert sim["wait_for_nodes"] == "rpp_reference,rpp_controller,current_driver,recorder"
     assert nodes["rpp_reference"].params == {"step": 10.0, "Ts": 0.001}
-    pid = {n.name: n for n in stacks.resolve("rpp", settings(controller="pid_interactive"))}
+    pid = {n.name: n for n in system.resolve("rpp", settings(controller="pid_interactive"))}
     assert pid["sim"].params["model"] == "transfer_function"
 
 
 def test_rpp_nodes_reject_bad_settings():
     with pytest.raises(ParameterError, match="'model'"):
-        stacks.resolve("rpp", settings(controller="lqr", model="transfer_function"))
+        system.resolve("rpp", settings(controller="lqr", model="transfer_function"))
     with pytest.raises(ParameterError, match="'controller'"):
-        stacks.resolve("rpp", settings(controller="pid"))
+        system.resolve("rpp", settings(controller="pid"))
     with pytest.raises(ParameterError, match="'gains'"):  # flex2's, not a parameter of any rpp node
-        stacks.resolve("rpp", settings(gains="lqr"))
-    assert {n.name: n for n in stacks.resolve("rpp", settings(watchdog_s=5.0))}["current_driver"].params[
+        system.resolve("rpp", settings(gains="lqr"))
+    assert {n.name: n for n in system.resolve("rpp", settings(watchdog_s=5.0))}["current_driver"].params[
         "watchdog_s"] == 5.0
     with pytest.raises(ParameterError, match="'derivative_filter_n'"):
-        stacks.resolve("rpp", settings(derivative_filter_n=0.0))
+        system.resolve("rpp", settings(derivative_filter_n=0.0))
 
 
 def test_default_duration_holds_every_finite_settling_time():

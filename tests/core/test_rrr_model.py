@@ -1,11 +1,11 @@
-"""Tests of the RRR arm model (arm_sim.rrr_model): kinematics, dynamics and the plant integrator."""
+"""Tests of the RRR arm model (arm_models.rrr.model): kinematics, dynamics and the plant integrator."""
 import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from arm_sim.rrr_model import (
+from arm_models.rrr.model import (
     RrrParams,
     RrrPlant,
     coriolis,

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from arm_control.rrr_computed_torque import ComputedTorquePD
-from arm_control.rrr_planning import (
+from arm_control.rrr.computed_torque import ComputedTorquePD
+from arm_control.rrr.planning import (
     INFEASIBLE_COST,
     SQUARE_VERTICES,
     TABLE4_CASES,
@@ -27,7 +27,7 @@ from arm_control.rrr_planning import (
     time_grid,
     torque_metrics,
 )
-from arm_sim.rrr_model import (
+from arm_models.rrr.model import (
     RrrParams,
     RrrPlant,
     coriolis,

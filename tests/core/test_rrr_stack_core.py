@@ -5,14 +5,15 @@ import math
 import numpy as np
 import pytest
 
-from arm_bringup import scenarios, stacks
-from arm_bringup.rrr_report import SWEEP, RrrRecording, analyse, consistency_checks, markdown, situation
-from arm_bringup.rrr_stack import case_name, closed_loop_twin, optimiser_settings, rrr_nodes
+from arm_common import scenarios, system
+from arm_analysis.rrr.report import SWEEP, RrrRecording, analyse, consistency_checks, markdown, situation
+from arm_bringup.systems.rrr import case_name, rrr_twin, optimiser_settings, rrr_nodes
 from arm_common.motor_law import MotorLaw
 from arm_common.parameters import ParameterError, validate
-from arm_control.rrr_planning import TABLE4_CASES, plan, run_case, torque_metrics
-from arm_sim.plants import make_plant, sim_schema
-from arm_sim.rrr_model import RrrParams, RrrPlant, inverse_dynamics
+from arm_control.rrr.planning import TABLE4_CASES, plan, run_case, torque_metrics
+from arm_common.system import get as get_system
+from arm_sim.parameters import sim_schema
+from arm_models.rrr.model import RrrParams, RrrPlant, inverse_dynamics
 
 PUBLISHED = RrrParams(mass_matrix="published")
 
@@ -36,7 +37,7 @@ def cache(tmp_path, monkeypatch):
 
 def test_plant_applies_k_t_times_the_held_current():
     config = validate(sim_schema("rrr"), {"system": "rrr", "command": "zoh", "k_t": 0.5, "q0": [0.3, 1.0, -0.5]})
-    plant = make_plant("rrr", config)
+    plant = get_system("rrr").make_plant(config)
     assert not plant.supports_policy and plant.motor_names == ("motor1", "motor2", "motor3")
     x0 = plant.initial_state()
     assert np.array_equal(x0, [0.3, 1.0, -0.5, 0.0, 0.0, 0.0])
@@ -49,14 +50,14 @@ def test_plant_applies_k_t_times_the_held_current():
 
 def test_plant_is_the_rigid_arm_whatever_the_planner_uses():
     assert "mass_matrix" not in {p.name for p in sim_schema("rrr")}
-    assert make_plant("rrr", validate(sim_schema("rrr"), {"system": "rrr"})).plant.params.mass_matrix == "textbook"
+    assert get_system("rrr").make_plant(validate(sim_schema("rrr"), {"system": "rrr"})).plant.params.mass_matrix == "textbook"
 
 
 # ------------------------------------------------------------------------------------------- stack ----------------
 
 
 def test_case_1a_nodes_carry_the_planners_inputs():
-    nodes = stacks.resolve("rrr", settings(case="1a", mass_matrix="published"))
+    nodes = system.resolve("rrr", settings(case="1a", mass_matrix="published"))
     assert [n.name for n in nodes] == ["rrr_reference", "rrr_controller", "current_driver", "sim"]
     p = by_name(nodes)
     ref, sim, drv = p["rrr_reference"], p["sim"], p["current_driver"]
@@ -73,7 +74,7 @@ def test_case_1a_nodes_carry_the_planners_inputs():
 
 
 def test_case_5_passes_its_vertex_orientations():
-    p = by_name(stacks.resolve("rrr", settings(case="5b")))["rrr_reference"]
+    p = by_name(system.resolve("rrr", settings(case="5b")))["rrr_reference"]
     assert p["method"] == "nonredundant"
     assert np.allclose(np.degrees([p["alpha_1a"], *p["later_alphas"]]), [15.0, 60.0, 45.0, 22.5, 18.0])
 
@@ -97,7 +98,7 @@ def test_user_overrides_of_k_and_alpha():
 ])
 def test_bad_settings_name_the_parameter_and_its_range(overrides, name, allowed):
     with pytest.raises(ParameterError) as err:
-        stacks.resolve("rrr", settings(**overrides))
+        system.resolve("rrr", settings(**overrides))
     assert err.value.name == name and allowed in str(err.value)
 
 
@@ -152,13 +153,13 @@ def test_reference_hands_out_samples_not_interpolations():
 
 @pytest.fixture(scope="module")
 def twin_1a():
-    nodes = stacks.resolve("rrr", settings(case="1a", k_t=0.5, duration=0.6))
-    return by_name(nodes), closed_loop_twin(nodes)
+    nodes = system.resolve("rrr", settings(case="1a", k_t=0.5, duration=0.6))
+    return by_name(nodes), rrr_twin(nodes)
 
 
 def test_twin_tracks_the_reference_and_applies_the_inverse_dynamics(twin_1a):
     params, twin = twin_1a
-    tr = twin.trajectory
+    tr = twin.extra["trajectory"]
     assert len(twin.t) == 602 and len(twin.current) == 601
     assert np.max(np.abs(twin.x[:601, :3] - tr.q)) < 1e-3  # the O(dt) floor of the Euler-planned reference
     applied = params["sim"]["k_t"] * twin.current
@@ -168,11 +169,11 @@ def test_twin_tracks_the_reference_and_applies_the_inverse_dynamics(twin_1a):
 
 
 def test_twin_recovers_from_an_initial_offset():
-    nodes = stacks.resolve("rrr", settings(case="1a", duration=0.5))
+    nodes = system.resolve("rrr", settings(case="1a", duration=0.5))
     start = [n for n in nodes if n.name == "sim"][0]
     start.params["q0"] = (np.array(start.params["q0"]) + 0.05).tolist()
-    twin = closed_loop_twin(nodes)
-    error = np.abs(twin.x[:501, :3] - twin.trajectory.q).max(axis=1)
+    twin = rrr_twin(nodes)
+    error = np.abs(twin.x[:501, :3] - twin.extra["trajectory"].q).max(axis=1)
     assert error[0] == pytest.approx(0.05) and error[-1] < 2e-3
 
 
@@ -180,7 +181,7 @@ def test_twin_recovers_from_an_initial_offset():
 
 
 def recording_from_twin(params, twin, case="1a", run_settings=None):
-    tr = twin.trajectory
+    tr = twin.extra["trajectory"]
     n = len(tr.t)
     return RrrRecording(tr.t, tr.q, tr.qd, tr.qdd, tr.tau, twin.x[:n, :3], twin.x[:n, 3:],
                         params["sim"]["k_t"] * twin.current[:n], n,
@@ -191,7 +192,7 @@ def recording_from_twin(params, twin, case="1a", run_settings=None):
 def test_report_gives_the_source_metrics_of_both_torques(twin_1a):
     params, twin = twin_1a
     report = analyse(recording_from_twin(params, twin, run_settings=settings(duration=0.6)))
-    E, tau_max = torque_metrics(twin.trajectory.tau)
+    E, tau_max = torque_metrics(twin.extra["trajectory"].tau)
     assert report["E"] == E and report["tau_max"] == tau_max.tolist()
     applied = torque_metrics(params["sim"]["k_t"] * twin.current)
     assert report["E_applied"] == applied[0]
@@ -202,9 +203,9 @@ def test_report_gives_the_source_metrics_of_both_torques(twin_1a):
 
 
 def test_report_compares_with_the_visible_row_only_for_the_printed_case():
-    nodes = stacks.resolve("rrr", settings(case="1a", mass_matrix="published"))
+    nodes = system.resolve("rrr", settings(case="1a", mass_matrix="published"))
     params = by_name(nodes)
-    twin = closed_loop_twin(nodes)
+    twin = rrr_twin(nodes)
     report = analyse(recording_from_twin(params, twin, run_settings=settings(mass_matrix="published")))
     assert abs(report["published"]["E_relative_difference"]) < 5e-3
     assert report["mass_matrix"] == "published"

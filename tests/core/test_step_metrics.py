@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from arm_control.step_metrics import held_rms, step_metrics
+from arm_analysis.step_metrics import held_rms, step_metrics
 
 DT = 1e-3
 

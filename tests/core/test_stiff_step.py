@@ -6,9 +6,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from arm_common.motor_law import MotorLaw
-from arm_control import flex2_gains as fg
-from arm_control.references import reference
-from arm_sim import flex2_model as fm
+from arm_control.flex2 import gains as fg
+from arm_control.flex2.references import reference
+from arm_models.flex2 import model as fm
 from arm_sim.stiff_step import ExponentialStepper, phi_functions
 
 HORIZON = 3.0

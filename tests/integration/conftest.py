@@ -18,7 +18,7 @@ def topic_counts(bag) -> dict:
 
 
 def pytest_collection_modifyitems(config, items):
-    if shutil.which("recorder") is None and not _installed("arm_bringup", "recorder"):
+    if shutil.which("recorder") is None and not _installed("arm_recording", "recorder"):
         skip = pytest.mark.skip(reason="workspace not built/sourced: run the tests with ./arm test")
         for item in items:
             if "integration" in str(item.fspath):
@@ -60,7 +60,7 @@ def free_domain():
 def validate_bag(bag_dir: Path) -> None:
     """Every recording a test makes must open with rosbags and with our reader, with matching counts."""
     from rosbags.highlevel import AnyReader
-    from arm_bringup.bag_reader import read_bag
+    from arm_recording.bag_reader import read_bag
     ours = read_bag(bag_dir, topics=[])
     assert not ours.truncated, f"{bag_dir}: {ours.truncation_reason}"
     meta = yaml.safe_load((bag_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]

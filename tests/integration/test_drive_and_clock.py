@@ -3,9 +3,9 @@ import json
 
 import numpy as np
 
-from arm_bringup.flex2_analysis import load_recording
-from arm_bringup.offline import run_flex2
-from arm_bringup.scenarios import load
+from arm_analysis.flex2.analysis import load_recording
+from arm_common.system import simulate
+from arm_common.scenarios import load
 
 from conftest import arm, assert_refused_before_start, topic_counts
 
@@ -20,7 +20,7 @@ def test_electrical_drive_run_equals_its_twin_and_the_sim_applies_the_armature_c
     settings = {**SAMPLED, "controller": "pd_ff", "duration": 0.3, "mode": "electrical", "V_s": 60.0}
     arm("run", "flex2-point", *sets(**settings), "--no-plots", "--out", str(bags / "el"))
     rec = load_recording(bags / "el")
-    twin = run_flex2(load("flex2-point").with_overrides(settings).settings)
+    twin = simulate("flex2", load("flex2-point").with_overrides(settings).settings)
     assert np.array_equal(rec.x, twin.x)
     drive = rec.drive.values
     assert rec.drive.motors == ["motor1", "motor2"] and len(rec.drive.t) == 300

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import yaml
 
-from arm_bringup.flex2_analysis import load_recording
-from arm_bringup.offline import run_flex2
-from arm_bringup.scenarios import load
+from arm_analysis.flex2.analysis import load_recording
+from arm_common.system import simulate
+from arm_common.scenarios import load
 
 from conftest import REPO, arm
 from injector import Injector, wait_until
@@ -80,7 +80,7 @@ def start_run_in(domain, out, *sets):
 
 
 def sampled_twin(duration: float):
-    return run_flex2(load("flex2-point").with_overrides({**SAMPLED_RUN, "duration": duration}).settings)
+    return simulate("flex2", load("flex2-point").with_overrides({**SAMPLED_RUN, "duration": duration}).settings)
 
 
 def once(ready, inject, after_ns=0):
@@ -161,7 +161,7 @@ def test_two_runs_at_once_do_not_cross_talk(bags):
         assert p.returncode == 0
     for i, c in enumerate(("pd", "pid_ff")):
         rec = load_recording(bags / f"twin{i}")
-        twin = run_flex2(load("flex2-point").with_overrides({"controller": c, "duration": 0.3}).settings)
+        twin = simulate("flex2", load("flex2-point").with_overrides({"controller": c, "duration": 0.3}).settings)
         assert np.array_equal(rec.x, twin.x)
 
 

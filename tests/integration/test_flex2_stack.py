@@ -9,9 +9,9 @@ import sys
 import numpy as np
 import pytest
 
-from arm_bringup.flex2_analysis import load_recording
-from arm_bringup.offline import run_flex2
-from arm_bringup.scenarios import load
+from arm_analysis.flex2.analysis import load_recording
+from arm_common.system import simulate
+from arm_common.scenarios import load
 
 from conftest import arm, assert_refused_before_start
 
@@ -24,11 +24,11 @@ def settings_of(scenario, **overrides):
 
 def assert_equals_offline_twin(bag, settings):
     rec = load_recording(bag)
-    twin = run_flex2(settings)
+    twin = simulate("flex2", settings)
     assert len(rec.t) == len(twin.t)
     # Bit-identical: nodes move IEEE doubles through CDR and call the same core objects in the same order.
     assert np.array_equal(rec.x, twin.x)
-    assert np.array_equal(rec.x_ref, twin.x_ref)
+    assert np.array_equal(rec.x_ref, twin.extra["x_ref"])
     return rec
 
 
@@ -74,7 +74,7 @@ def test_bag_opens_with_rosbags_and_mcap_ros2(bags):
         schemas = {s.name: s for s in reader.get_summary().schemas.values()}
         n = sum(1 for _ in reader.iter_decoded_messages(topics=["/joint_states"]))
     assert n == 301 + resent
-    from arm_bringup.message_definitions import full_text
+    from arm_recording.message_definitions import full_text
     assert schemas["sensor_msgs/msg/JointState"].data.decode() == full_text("sensor_msgs/msg/JointState")
     assert schemas["sensor_msgs/msg/JointState"].encoding == "ros2msg"
 

@@ -3,8 +3,8 @@ composed and distributed runs give identical numbers."""
 import json
 import shutil
 
-from arm_bringup.flex2_report import analyse_recording
-from arm_bringup.flex2_study import study_tables
+from arm_analysis.flex2.report import analyse_recording
+from arm_analysis.flex2.study import study_tables
 
 from conftest import arm
 
@@ -16,7 +16,7 @@ def rewrite_bag(src, dst, keep_metadata=True, edit=None):
     (re-serialised with rosbags' CDR serialiser); without metadata it looks like a foreign recording."""
     from mcap.reader import make_reader
     from rosbags.typesys import Stores, get_typestore
-    from arm_bringup.bag_writer import BagWriter
+    from arm_recording.bag_writer import BagWriter
     store = get_typestore(Stores.ROS2_JAZZY)
     with open(next(src.glob("*.mcap")), "rb") as f, BagWriter(dst) as writer:
         reader = make_reader(f)

@@ -4,11 +4,11 @@ import json
 
 import numpy as np
 
-from arm_bringup.bag_reader import joint_state_arrays, read_bag
-from arm_bringup.rpp_report import load_recording
-from arm_control.rpp_experiment import simulate_step
-from arm_control.rpp_lqr import PUBLISHED_GAINS
-from arm_sim.rpp_model import JOINT_NAMES
+from arm_recording.bag_reader import joint_state_arrays, read_bag
+from arm_analysis.rpp.report import load_recording
+from arm_control.rpp.experiment import simulate_step
+from arm_control.rpp.lqr import PUBLISHED_GAINS
+from arm_models.rpp.model import JOINT_NAMES
 
 from conftest import arm
 

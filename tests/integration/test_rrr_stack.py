@@ -4,12 +4,12 @@ import json
 import numpy as np
 import pytest
 
-from arm_bringup import scenarios, stacks
-from arm_bringup.bag_reader import joint_state_arrays, read_bag
-from arm_bringup.rrr_report import load_recording
-from arm_bringup.rrr_stack import closed_loop_twin
-from arm_control.rrr_planning import run_case
-from arm_sim.rrr_model import RrrParams, inverse_dynamics
+from arm_common import scenarios, system
+from arm_recording.bag_reader import joint_state_arrays, read_bag
+from arm_analysis.rrr.report import load_recording
+from arm_bringup.systems.rrr import rrr_twin
+from arm_control.rrr.planning import run_case
+from arm_models.rrr.model import RrrParams, inverse_dynamics
 
 from conftest import arm, assert_refused_before_start, topic_counts, validate_bag
 
@@ -55,7 +55,7 @@ def test_case_1a_reproduces_table_4_from_the_recording(run_1a):
 
 def test_recording_equals_the_numpy_twin_bit_for_bit(run_1a):
     out, _ = run_1a
-    twin = closed_loop_twin(stacks.resolve("rrr", scenarios.load("rrr-square").with_overrides(SETTINGS).settings))
+    twin = rrr_twin(system.resolve("rrr", scenarios.load("rrr-square").with_overrides(SETTINGS).settings))
     bag = read_bag(out, topics=["/joint_states", "/arm/motor_current"])
     states = joint_state_arrays(bag, "/joint_states")
     assert len(states.stamps_ns) == len(twin.t) == 2002

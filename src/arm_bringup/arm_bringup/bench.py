@@ -16,8 +16,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from arm_bringup.offline import run_flex2
-from arm_bringup.scenarios import load
+from arm_common.system import simulate
+from arm_common.scenarios import load
 
 
 def stack_run(out: Path, duration: float, compose: bool, controller: str) -> dict:
@@ -45,7 +45,7 @@ def analysis_cost(bag: Path) -> dict:
 def floor(duration: float, controller: str) -> float:
     settings = load("flex2-point").with_overrides({"duration": duration, "controller": controller}).settings
     t0 = time.perf_counter()
-    run = run_flex2(settings)
+    run = simulate("flex2", settings)
     return (len(run.t) - 1) / (time.perf_counter() - t0)
 
 

@@ -17,22 +17,19 @@ import sys
 import time
 from pathlib import Path
 
-from arm_bringup import scenarios, stacks, systems
+from arm_common import scenarios, system
+from arm_common.paths import bags_dir
 from arm_bringup.launcher import LaunchError, launch
 from arm_common.parameters import ParameterError
 
 PROGRESS = re.compile(rb"progress (\d+)/(\d+)")
 
 
-def repo_bags_dir() -> Path:
-    return Path(os.environ.get("ARM_BAGS_DIR", Path.cwd() / "bags"))
-
-
 def default_out(scn: scenarios.Scenario) -> Path:
     stamp = time.strftime("%Y%m%d-%H%M%S")
     tag = "_".join(f"{k}-{v}" for k, v in sorted(scn.overrides.items()))
     name = f"{scn.name}_{stamp}" + (f"_{tag}" if tag else "")
-    return repo_bags_dir() / re.sub(r"[^A-Za-z0-9_.=-]+", "-", name)[:150]
+    return bags_dir() / re.sub(r"[^A-Za-z0-9_.=-]+", "-", name)[:150]
 
 
 class ProgressBar:
@@ -68,18 +65,19 @@ class ProgressBar:
             self.stream.write("\n")
 
 
-def analyse_and_write(path: Path, window=None, plots=True, system: str | None = None):
+def analyse_and_write(path: Path, window=None, plots=True, system_name: str | None = None):
     """(report, its module): the analysis of the recording's system, written next to it."""
-    if system is None:
-        system = systems.detect_recording(path)
-    module = systems.report_module(system)
+    if system_name is None:
+        from arm_analysis.detect import detect_recording
+        system_name = detect_recording(path)
+    module = system.get(system_name).load("report")
     return module.analyse_recording(path, window, plots), module
 
 
 def cmd_run(args) -> int:
     try:
         scn = scenarios.load(args.scenario).with_overrides(scenarios.parse_sets(args.set or []))
-        nodes = stacks.resolve(scn.system, scn.settings)
+        nodes = system.resolve(scn.system, scn.settings)
     except (ValueError, FileNotFoundError, ParameterError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -116,7 +114,7 @@ def cmd_run(args) -> int:
     if not (out / "metadata.yaml").exists():
         print(f"error: no recording was written; node logs in {out.parent}", file=sys.stderr)
         return result.exit_code or 1
-    rep, module = analyse_and_write(out, plots=not args.no_plots, system=scn.system)
+    rep, module = analyse_and_write(out, plots=not args.no_plots, system_name=scn.system)
     print(module.markdown(rep))
     print(f"recording and report: {out}", file=sys.stderr)
     return result.exit_code
@@ -128,7 +126,7 @@ def cmd_analyze(args) -> int:
         print(f"error: {path} does not exist", file=sys.stderr)
         return 2
     rep, module = analyse_and_write(path, tuple(args.window) if args.window else None,
-                                    plots=not args.no_plots, system=args.system)
+                                    plots=not args.no_plots, system_name=args.system)
     if args.json:
         print(json.dumps(rep, indent=2, default=float))
     else:
@@ -140,7 +138,7 @@ def cmd_sweep(args) -> int:
     from arm_bringup.sweep import run_sweep
     try:
         sets = scenarios.parse_sets(args.set or [])
-        out = Path(args.out) if args.out else repo_bags_dir() / f"{args.name}_{time.strftime('%Y%m%d-%H%M%S')}"
+        out = Path(args.out) if args.out else bags_dir() / f"{args.name}_{time.strftime('%Y%m%d-%H%M%S')}"
         summary, failures = run_sweep(args.name, out, args.jobs, sets, plots=not args.no_plots,
                                       progress=lambda line: print(line, file=sys.stderr))
     except ValueError as err:
@@ -152,18 +150,17 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_reindex(args) -> int:
-    from arm_bringup.reindex import reindex
+    from arm_recording.reindex import reindex
     reason = reindex(Path(args.path))
     print(f"{args.path}: " + (f"reindexed (was truncated: {reason})" if reason else "complete, nothing to do"))
     return 0
 
 
 def cmd_list(args) -> int:
-    from arm_bringup.sweep import SWEEPS
     for scn in scenarios.available():
         keys = ", ".join(f"{k}={v}" for k, v in scn.settings.items())
         print(f"{scn.name:18s} {scn.description}\n{'':18s} settings: {keys}")
-    print("\nsweeps (arm sweep NAME): " + ", ".join(SWEEPS))
+    print("\nsweeps (arm sweep NAME): " + ", ".join(system.sweeps()))
     return 0
 
 
@@ -185,7 +182,7 @@ def parser() -> argparse.ArgumentParser:
     a.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"))
     a.add_argument("--json", action="store_true")
     a.add_argument("--no-plots", action="store_true")
-    a.add_argument("--system", choices=sorted(systems.SYSTEMS), help="when the recording does not say")
+    a.add_argument("--system", choices=system.names(), help="when the recording does not say")
     a.set_defaults(func=cmd_analyze)
     sw = sub.add_parser("sweep", help="run a set of scenarios in parallel and write one comparison")
     sw.add_argument("name")

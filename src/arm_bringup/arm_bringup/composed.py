@@ -1,15 +1,14 @@
 """`composed`: every node of a run as a separate rclpy node in ONE process, on one EventsExecutor.
 
 Same nodes, parameter files, topics and recording as the distributed launch; only the process boundary
-goes (messages still pass through the middleware). Node classes come from the convention that the
-executable `<exe>` of package `<pkg>` is `<pkg>.<exe>_node:main`, whose `node_factory` builds the node.
+goes (messages still pass through the middleware). Each node is built by the `node_factory` of the
+console script `ros2 run <package> <executable>` would start (`arm_common.system.node_factory`).
 
     composed --manifest nodes.json     (written by the launcher: [{package, executable, name, params}])
 """
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import signal
 import sys
@@ -19,11 +18,7 @@ import rclpy.experimental
 import rclpy.signals
 
 from arm_common.node_runtime import EXIT_BAD_PARAMETER, NodeStartError, spin_until_done
-
-
-def node_factory(package: str, executable: str):
-    module = importlib.import_module(f"{package}.{executable}_node")
-    return module.main.node_factory
+from arm_common.system import node_factory
 
 
 def run(manifest: list[dict]) -> int:

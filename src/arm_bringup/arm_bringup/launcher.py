@@ -23,7 +23,7 @@ from pathlib import Path
 
 import yaml
 
-from arm_bringup.stacks import NodeSpec
+from arm_common.system import NodeSpec
 
 DOMAIN_RANGE = range(1, 101)
 LOCK_DIR = Path(os.environ.get("ARM_LOCK_DIR", "/tmp/arm_stack_domains"))
@@ -190,7 +190,7 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
         on_domain(lease.domain)
     run_info = {**run_info, "ros_domain_id": lease.domain}
     (work / "run_info.json").write_text(json.dumps(run_info, indent=2, default=str))
-    recorder = NodeSpec("arm_bringup", "recorder", "recorder",
+    recorder = NodeSpec("arm_recording", "recorder", "recorder",
                         {"bag": str(bag_dir), "run_info": str(work / "run_info.json")})
     order = [recorder] + nodes
     env = node_environment(lease.domain)
@@ -242,7 +242,7 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
             rec.stop()
         if rec.popen.returncode not in (0, EXIT_INTERRUPTED):
             # A killed recorder leaves no MCAP summary: make the bag complete again (kept: the original).
-            from arm_bringup.reindex import reindex
+            from arm_recording.reindex import reindex
             lost = reindex(bag_dir) if (bag_dir / f"{bag_dir.name}_0.mcap").exists() else "no recording"
             code = code or 1
             message += f"\nrecorder failed (exit {rec.popen.returncode}); bag reindexed: {lost}"

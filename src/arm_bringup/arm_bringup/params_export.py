@@ -13,9 +13,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from arm_bringup import scenarios, stacks
+from arm_common import scenarios, system
 from arm_bringup.launcher import write_params_file
-from arm_bringup.stacks import NodeSpec
+from arm_common.system import NodeSpec
 
 
 def default_bag(scenario_name: str) -> str:
@@ -27,8 +27,8 @@ def node_specs(scenario_name: str, overrides: dict | None = None, bag: str | Non
     scn = scenarios.load(scenario_name)
     if overrides:
         scn = scn.with_overrides(dict(overrides))
-    nodes = stacks.resolve(scn.system, scn.settings)
-    recorder = NodeSpec("arm_bringup", "recorder", "recorder", {"bag": bag or default_bag(scn.name)})
+    nodes = system.resolve(scn.system, scn.settings)
+    recorder = NodeSpec("arm_recording", "recorder", "recorder", {"bag": bag or default_bag(scn.name)})
     return [recorder] + nodes
 
 

@@ -7,7 +7,6 @@ spoil the others.
 """
 from __future__ import annotations
 
-import importlib
 import inspect
 import json
 import os
@@ -15,29 +14,16 @@ import subprocess
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
 from pathlib import Path
 
-SWEEPS = {
-    "flex2-thesis": "arm_bringup.flex2_study:SWEEP",
-    "flex2-drive": "arm_bringup.flex2_drive_study:SWEEP",
-    "rpp-compare": "arm_bringup.rpp_report:SWEEP",
-    "rrr-table4": "arm_bringup.rrr_report:SWEEP",
-}
-
-
-@dataclass(frozen=True)
-class SweepRun:
-    name: str
-    scenario: str
-    overrides: dict = field(default_factory=dict)
-
+from arm_analysis.study import SweepRun
+from arm_common import system
 
 def load_sweep(name: str):
-    if name not in SWEEPS:
-        raise ValueError(f"unknown sweep {name!r}; known: {', '.join(SWEEPS)}")
-    module, _, attr = SWEEPS[name].partition(":")
-    return getattr(importlib.import_module(module), attr)
+    sweeps = system.sweeps()
+    if name not in sweeps:
+        raise ValueError(f"unknown sweep {name!r}; known: {', '.join(sweeps)}")
+    return system.load_path(sweeps[name])
 
 
 def _run_one(run: SweepRun, out_dir: Path, plots: bool) -> tuple[str, dict | None, str]:

@@ -17,7 +17,7 @@ from launch_ros.actions import Node
 
 
 def node_actions(context, *args, **kwargs):
-    from arm_bringup import scenarios
+    from arm_common import scenarios
     from arm_bringup.params_export import node_specs
 
     scenario = LaunchConfiguration("scenario").perform(context)

@@ -3,7 +3,7 @@
      `python -m arm_bringup.params_export flex2-point src/arm_bringup/params/flex2-point` generates.
      The recorder writes bags/flex2-point (relative to the working directory; it must not exist yet). -->
 <launch>
-  <node pkg="arm_bringup" exec="recorder" name="recorder" output="screen">
+  <node pkg="arm_recording" exec="recorder" name="recorder" output="screen">
     <param from="$(find-pkg-share arm_bringup)/params/flex2-point/recorder.yaml"/>
   </node>
   <node pkg="arm_control" exec="reference" name="reference" output="screen">

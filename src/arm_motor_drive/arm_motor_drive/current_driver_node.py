@@ -22,7 +22,7 @@ from arm_common import cdr, messages
 from arm_common.lockstep import StampJoin
 from arm_common.motor_law import MotorLaw
 from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for, set_stamp
-from arm_motor_drive.driver import CurrentDriver, DriverConfig
+from arm_motor_drive.driver import driver_from_config, motor_names
 from arm_motor_drive.electrical import PERIOD_QUANTITIES, ElectricalDrive, drive_from_config
 from arm_motor_drive.parameters import DRIVER_PARAMETERS
 
@@ -32,10 +32,8 @@ class CurrentDriverNode(LockstepNode):
         super().__init__("current_driver", **node_options)
         c = self.cfg = declare_parameters(self, DRIVER_PARAMETERS)
         self.joints = tuple(n for n in c["joints"].split(",") if n)
-        self.motors = tuple(n for n in c["motors"].split(",") if n)
-        self.driver = CurrentDriver(DriverConfig(n_motors=len(self.motors), current_limit=c["current_limit"],
-                                                 slew_rate=c["slew_rate"], reject_above=c["reject_above"],
-                                                 on_reject=c["on_reject"]))
+        self.motors = motor_names(c)
+        self.driver = driver_from_config(c)
         # The state gates a step: inputs stamped for a step the simulator has not announced wait for it.
         self.join = StampJoin(("state", "feedback", "feedforward") if c["use_feedforward"] else ("state", "feedback"))
         topic = "/arm/motor_command" if c["command"] == "policy" else "/arm/motor_current"

@@ -104,3 +104,15 @@ class CurrentDriver:
                 self.counters.add("saturated")
             current = limited
         return current
+
+
+def motor_names(c: dict) -> tuple[str, ...]:
+    """The motors of a `current_driver` configuration, in order."""
+    return tuple(n for n in c["motors"].split(",") if n)
+
+
+def driver_from_config(c: dict) -> CurrentDriver:
+    """The driver law of a `current_driver` configuration (its parameter names)."""
+    return CurrentDriver(DriverConfig(n_motors=len(motor_names(c)), current_limit=c["current_limit"],
+                                      slew_rate=c["slew_rate"], reject_above=c["reject_above"],
+                                      on_reject=c["on_reject"]))

@@ -37,3 +37,22 @@ DRIVER_PARAMETERS = (
     Param("diagnostics_every", "int", 1000, "publish /diagnostics every this many steps", min=1,
           max=10_000_000),
 )
+
+
+DRIVE_PARAMETER_NAMES = ("mode", "R_a", "L_a", "k_b", "V_s", "pwm_hz", "bandwidth_hz")
+
+
+def drive_settings(settings: dict, motor_k_t: float) -> dict:
+    """The electrical drive's parameters of a run's settings: the given ones over the driver's defaults, and
+    the back-EMF constant of the motor the plant models (k_b = k_t in SI) unless k_b is given."""
+    out = {p.name: settings.get(p.name, p.default) for p in DRIVER_PARAMETERS if p.name in DRIVE_PARAMETER_NAMES}
+    out["k_b"] = settings.get("k_b", motor_k_t)
+    return out
+
+
+def require_ideal_drive(system: str, settings: dict) -> None:
+    """A system whose motors have no electrical model takes its currents as ideal."""
+    from arm_common.parameters import ParameterError
+    mode = settings.get("mode", "ideal")
+    if mode != "ideal":
+        raise ParameterError("mode", mode, f"'ideal' for {system} (the electrical drive is modelled for flex2)")

@@ -1,30 +1,8 @@
 """The sim node's parameter schemas (defaults, units, bounds): the single source for the node, docs, launcher."""
 from arm_common.parameters import Param
 
-# Table 2 of seed 000: the flex2 model, declared once for every node that holds a model (sim, controllers).
-FLEX2_MODEL_PARAMETERS = (
-    Param("variant", "str", "published", "flex2 model variant (docs/flex2-model.md)",
-          choices=("published", "physical")),
-    Param("m1", "float", 1.0, "mass at the end of link 1", "kg", min=1e-6, max=1e3),
-    Param("m2", "float", 1.0, "mass at the end of link 2", "kg", min=1e-6, max=1e3),
-    Param("L1", "float", 0.8, "length of link 1", "m", min=1e-4, max=10.0),
-    Param("L2", "float", 0.8, "length of link 2", "m", min=1e-4, max=10.0),
-    Param("k_s", "float", 450.0, "joint stiffness", "N·m/rad", min=0.0, max=1e8),
-    Param("b_s", "float", 510.0, "joint damping", "N·m·s/rad", min=0.0, max=1e8),
-    Param("k_a", "float", 6.0, "link viscous friction", "N·m·s/rad", min=0.0, max=1e6),
-    Param("b_v", "float", 0.02, "motor viscous friction", "N·m·s/rad", min=0.0, max=1e6),
-    Param("J", "float", 0.0002, "motor inertia", "kg·m²", min=1e-9, max=1e3),
-    Param("k_t", "float", 0.8, "motor torque constant", "N·m/A", min=1e-6, max=1e3),
-    Param("g", "float", 9.8, "gravity", "m/s²", min=0.0, max=100.0),
-)
-
-FLEX2_SIM_PARAMETERS = FLEX2_MODEL_PARAMETERS + (
-    Param("substeps", "int", 10, "exponential-Euler sub-steps per control period", min=1, max=10000),
-)
-
-# What every simulated system shares; `plants.sim_schema(system)` adds the plant's own parameters.
+# What every simulated system shares; `sim_schema(system)` adds the system parameter and the plant's own.
 SIM_COMMON_PARAMETERS = (
-    Param("system", "str", "flex2", "plant model", choices=("flex2", "rpp", "rrr")),
     Param("command", "str", "policy", "command mode: zoh = a current per step; policy = the per-step law",
           choices=("zoh", "policy")),
     Param("Ts", "float", 1e-3, "control period", "s", min=1e-7, max=0.1),
@@ -45,4 +23,15 @@ SIM_COMMON_PARAMETERS = (
     Param("answer_timeout_s", "float", 10.0, "end the run when no command came for this long", "s",
           min=0.1, max=3600.0),
 )
-SIM_PARAMETERS = SIM_COMMON_PARAMETERS + FLEX2_SIM_PARAMETERS   # the default system's full schema
+
+
+def system_parameter() -> Param:
+    """The sim's `system` parameter: its choices are the registered systems (arm_common.system)."""
+    from arm_common import system
+    return Param("system", "str", "flex2", "plant model: a registered system", choices=system.names())
+
+
+def sim_schema(system_name: str) -> tuple:
+    """The sim's full schema for a system: the common parameters and the plant's own (ValueError: unknown)."""
+    from arm_common import system
+    return (system_parameter(),) + SIM_COMMON_PARAMETERS + system.get(system_name).load("sim_parameters")

@@ -23,8 +23,10 @@ from sensor_msgs.msg import JointState
 
 from arm_common import cdr, messages
 from arm_common.motor_law import MotorLaw
-from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for
-from arm_sim.plants import make_plant, sim_schema
+from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
+from arm_common import system
+from arm_sim.divergence import DivergenceCheck
+from arm_sim.parameters import sim_schema
 from arm_sim.realtime import LoopTiming
 
 EXIT_DIVERGED = 3
@@ -48,12 +50,16 @@ def watchdog_flags(msg: cdr.JointStateData) -> list[str]:
 class SimNode(LockstepNode):
     def __init__(self, **node_options):
         super().__init__("sim", **node_options)
-        system = self._parameter_overrides.get("system")
-        self.cfg = declare_parameters(self, sim_schema(system.value if system is not None else "flex2"))
+        chosen = self._parameter_overrides.get("system")
+        try:
+            schema = sim_schema(chosen.value if chosen is not None else "flex2")
+        except system.UnknownSystem as err:
+            raise NodeStartError(f"sim: parameter 'system' = {chosen.value!r} is invalid: {err}") from err
+        self.cfg = declare_parameters(self, schema)
         c = self.cfg
-        self.plant = make_plant(c["system"], c)
+        self.plant = system.get(c["system"]).make_plant(c)
+        self.divergence = DivergenceCheck(c["divergence_limit"])
         if c["command"] == "policy" and not self.plant.supports_policy:
-            from arm_common.node_runtime import NodeStartError
             raise NodeStartError(f"sim: parameter 'command' = 'policy' is invalid for system {c['system']!r}: "
                                  "allowed 'zoh'")
         self.ts_ns = int(round(c["Ts"] * 1e9))
@@ -109,6 +115,8 @@ class SimNode(LockstepNode):
         return not self.wait_for or self.state_pub.get_subscription_count() >= 1
 
     def on_poll(self):
+        if self.done:
+            return
         now = time.monotonic()
         if not self.started:
             if self.ready_at is None and self.ready():
@@ -188,10 +196,9 @@ class SimNode(LockstepNode):
         self.k += 1
         self.last_progress = time.monotonic()
         self.counts["_retries_this_step"] = 0
-        if not np.all(np.isfinite(self.x)) or np.max(np.abs(self.x)) > self.cfg["divergence_limit"]:
+        if self.divergence.diverged(self.x):
             self.publish_state(applied)
-            self.finish(EXIT_DIVERGED, f"diverged at t={self.k * self.cfg['Ts']:.6f} s "
-                                       f"(|x| > {self.cfg['divergence_limit']:g} or not finite)")
+            self.finish(EXIT_DIVERGED, self.divergence.describe(self.k * self.cfg["Ts"]))
             return
         self.publish_state(applied)
 
@@ -244,6 +251,8 @@ class SimNode(LockstepNode):
             self.closing_at = now + max(0.05, 5 * self.cfg["Ts"])
 
     def finish(self, code: int, message: str):
+        if self.done:   # once: composed, the timers keep firing while the recorder drains
+            return
         wall = 0.0 if self.wall_start is None else time.monotonic() - self.wall_start
         level = DiagnosticStatus.OK if code == 0 else DiagnosticStatus.ERROR
         values = {"steps": self.k, "final_stamp_ns": self.t_ns(self.k), "wall_s": f"{wall:.3f}",

@@ -1,0 +1,99 @@
+"""What the electrical drive did in a run, from the /arm/drive series of its recording (mode=electrical or
+switching): current tracking, voltage and current saturation, electrical power and energy."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from arm_recording import cdr_arrays
+from arm_motor_drive.electrical import PERIOD_QUANTITIES
+from arm_models.flex2.parameters import motor_k_t
+from arm_motor_drive.parameters import drive_settings
+
+
+@dataclass
+class DriveTrace:
+    t: np.ndarray          # s, the step each row belongs to
+    motors: list[str]
+    values: dict           # quantity -> (n, n_motors)
+
+
+def drive_trace(raws: list[bytes], t_end: float) -> DriveTrace | None:
+    """The labelled /arm/drive messages (``<quantity>/<motor>``, values in effort) as arrays, for the steps
+    the plant ran (before t_end: the driver also answers the final state, which starts no step)."""
+    if not raws:
+        return None
+    stamps, names, (_pos, _vel, eff) = cdr_arrays.series(raws, cdr_arrays.joint_state_layout)
+    first = cdr_arrays.first_of_each_stamp(stamps)
+    first = first[stamps[first] < round(t_end * 1e9)]
+    index = {n: i for i, n in enumerate(names)}
+    motors = [n.split("/", 1)[1] for n in names if n.startswith("i_ref/")]
+    values = {q: np.column_stack([eff[first, index[f"{q}/{m}"]] for m in motors]) for q in PERIOD_QUANTITIES}
+    return DriveTrace(stamps[first] / 1e9, motors, values)
+
+
+def drive_report(trace: DriveTrace, Ts: float, current_limit: float) -> dict:
+    """Per motor: current tracking error, time at the supply's and the current limit, power and energy."""
+    v = trace.values
+    error = v["i_mean"] - v["i_ref"]
+    power = v["energy_j"] / Ts                       # mean electrical power of each step
+    at_limit = np.abs(v["i_ref"]) >= current_limit if np.isfinite(current_limit) else np.zeros_like(error, bool)
+    per_motor = lambda a: [float(x) for x in a]      # noqa: E731
+    return {
+        "motors": trace.motors,
+        "tracking_error_rms_A": per_motor(np.sqrt(np.mean(error ** 2, axis=0))),
+        "tracking_error_max_A": per_motor(np.max(np.abs(error), axis=0)),
+        "voltage_saturated_s": per_motor(np.sum(v["v_saturated_s"], axis=0)),
+        "current_limited_s": per_motor(np.sum(at_limit, axis=0) * Ts),
+        "peak_voltage_V": per_motor(np.max(np.abs(v["v_mean"]), axis=0)),
+        "peak_power_W": per_motor(np.max(power, axis=0)),
+        "energy_drawn_J": per_motor(np.sum(np.clip(v["energy_j"], 0, None), axis=0)),
+        "energy_regenerated_J": per_motor(-np.sum(np.clip(v["energy_j"], None, 0), axis=0)),
+        "copper_loss_J": per_motor(np.sum(v["copper_j"], axis=0)),
+        "steps": int(len(trace.t)),
+    }
+
+
+def markdown(drive: dict, settings: dict) -> str:
+    d = drive_settings(settings, motor_k_t(settings))
+    rows = [f"Electrical drive (`{d['mode']}`): R_a = {d['R_a']:g} Ω, L_a = {d['L_a']:g} H, k_b = {d['k_b']:g} V·s/rad, "
+            f"V_s = {d['V_s']:g} V, PWM {d['pwm_hz']:g} Hz, current-loop bandwidth {d['bandwidth_hz']:g} Hz.", "",
+            "| | " + " | ".join(drive["motors"]) + " |", "|---|" + "---|" * len(drive["motors"])]
+    labels = [("tracking_error_rms_A", "current tracking error, RMS [A]"),
+              ("tracking_error_max_A", "current tracking error, max [A]"),
+              ("voltage_saturated_s", "time at the supply voltage [s]"),
+              ("current_limited_s", "time at the current limit [s]"),
+              ("peak_voltage_V", "peak mean voltage [V]"), ("peak_power_W", "peak electrical power [W]"),
+              ("energy_drawn_J", "energy drawn [J]"), ("energy_regenerated_J", "energy regenerated [J]"),
+              ("copper_loss_J", "copper loss [J]")]
+    for key, label in labels:
+        rows.append(f"| {label} | " + " | ".join(f"{x:.4g}" for x in drive[key]) + " |")
+    if drive.get("ideal"):
+        from arm_analysis.flex2.analysis import twin_table
+        rows += ["", "The arm's errors against the ideal current source (the same settings with mode=ideal; "
+                 "window statistic and whole-run RMS):", "", twin_table(drive["ideal"], "this drive", "ideal")]
+    return "\n".join(rows)
+
+
+def plot(trace: DriveTrace, Ts: float, title: str, path, save, errors: dict | None = None) -> None:
+    """Commanded against delivered current, the bridge voltage, the electrical power per motor, and
+    `errors` ({label: (t, e)}: the arm's errors with this drive and with the ideal current source)."""
+    import matplotlib.pyplot as plt
+    v = trace.values
+    fig, axes = plt.subplots(4 if errors else 3, 1, figsize=(8, 10 if errors else 8), sharex=True)
+    for m, motor in enumerate(trace.motors):
+        axes[0].plot(trace.t, v["i_ref"][:, m], label=f"i_ref {motor}")
+        axes[0].plot(trace.t, v["i_mean"][:, m], "--", label=f"i {motor}")
+        axes[1].plot(trace.t, v["v_mean"][:, m], label=f"V {motor}")
+        axes[2].plot(trace.t, v["energy_j"][:, m] / Ts, label=f"P {motor}")
+    for label, (t, e) in (errors or {}).items():
+        axes[3].plot(t, e, "--" if "ideal" in label else "-", label=label)
+    for ax, unit in zip(axes, ("current [A]", "voltage [V]", "power [W]", "error [rad]")):
+        ax.set_ylabel(unit)
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+    axes[0].set_title(f"{title}: electrical drive")
+    axes[-1].set_xlabel("t [s]")
+    save(fig, axes, path)
+    plt.close(fig)

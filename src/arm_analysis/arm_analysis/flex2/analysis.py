@@ -1,0 +1,225 @@
+"""Error analysis of a flex2 recording: reads only the MCAP (ours or `ros2 bag record`'s).
+
+States (/joint_states) and references (/arm/reference) are paired by header stamp. Errors are reported in
+the reading the published tables need (`ERROR_READING`, see docs/flex2-model.md): e_i = x_i − x̃_i.
+The text defines e = x̃ − x, but Table 3 is reproduced only with the opposite sign; this is the one place
+that reading lives. The windowed statistic of Tables 3–7 is, for each e_i, the value (with its sign) at the
+sample of largest |e_i| in the window.
+"""
+from __future__ import annotations
+
+import functools
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from arm_recording import cdr_arrays
+
+from arm_analysis import drive as drive_analysis, loop_timing as loop_timing_analysis
+from arm_recording.bag_reader import read_bag
+from arm_analysis.run_record import last_status_values, run_record
+from arm_models.flex2.model import JOINT_NAMES
+
+ERROR_READING = "x - x_ref"          # the published tables' sign (the printed definition is x_ref − x)
+ERROR_SIGN = +1.0                    # e = ERROR_SIGN · (x − x̃)
+ERROR_NAMES = tuple(f"e{i}" for i in range(1, 9))
+POSITION_ERRORS = ("e1", "e3", "e5", "e7")
+
+
+@dataclass
+class Flex2Recording:
+    t: np.ndarray                 # s, stamps where both state and reference exist
+    x: np.ndarray                 # (n, 8)
+    x_ref: np.ndarray             # (n, 8)
+    motor_torque: np.ndarray      # (n, 2) N·m, k_t·U at each step's start
+    run_info: dict
+    diagnostics: list
+    design: dict | None
+    truncated: bool
+    truncation_reason: str
+    duplicates: int
+    path: Path = field(default=Path("."))
+    drive: drive_analysis.DriveTrace | None = None   # mode=electrical|switching: the drive's own series
+    loop: loop_timing_analysis.LoopTrace | None = None   # clock=realtime: each step's timing
+
+    @property
+    def errors(self) -> np.ndarray:
+        return ERROR_SIGN * (self.x - self.x_ref)
+
+
+def _columns(names, pos, vel, what):
+    """(position, velocity)-per-joint columns in flex2's state order, by joint name."""
+    index = {n: i for i, n in enumerate(names)}
+    missing = [j for j in JOINT_NAMES if j not in index]
+    if missing:
+        raise ValueError(f"joints {missing} missing from {what} (names: {names})")
+    x = np.empty((pos.shape[0], 8))
+    for k, j in enumerate(JOINT_NAMES):
+        x[:, 2 * k], x[:, 2 * k + 1] = pos[:, index[j]], vel[:, index[j]]
+    return x, index
+
+
+def _unique_by_stamp(stamps: np.ndarray):
+    """Indices of the first message of each stamp, in stamp order, and how many duplicates were dropped."""
+    first = cdr_arrays.first_of_each_stamp(stamps)
+    return first, len(stamps) - len(first)
+
+
+def load_recording(path: str | Path) -> Flex2Recording:
+    bag = read_bag(path, topics=("/diagnostics", "/arm/controller_design"),
+                   raw_topics=("/joint_states", "/arm/reference", "/arm/drive", "/arm/loop_timing"))
+    raw_states = [data for _, data in bag.raw.get("/joint_states", [])]
+    if not raw_states:
+        raise ValueError(f"{path}: no /joint_states in the recording")
+    stamps, names, (pos, vel, eff) = cdr_arrays.series(raw_states, cdr_arrays.joint_state_layout)
+    keep, duplicates = _unique_by_stamp(stamps)
+    x, index = _columns(names, pos[keep], vel[keep], "/joint_states")
+    torque = np.column_stack([eff[keep, index[m]] for m in ("motor1", "motor2")])
+    ref_stamps, ref_names, (rpos, rvel, _acc, _eff) = cdr_arrays.series(
+        [data for _, data in bag.raw.get("/arm/reference", [])], cdr_arrays.trajectory_layout)
+    ref_keep, _ = _unique_by_stamp(ref_stamps)
+    x_ref, _ = _columns(ref_names, rpos[ref_keep], rvel[ref_keep], "/arm/reference") if len(ref_keep) else \
+        (np.zeros((0, 8)), None)
+    common, i_state, i_ref = np.intersect1d(stamps[keep], ref_stamps[ref_keep], return_indices=True)
+    run = run_record(bag)
+    drive = drive_analysis.drive_trace([data for _, data in bag.raw.get("/arm/drive", [])],
+                                       float(stamps[keep][-1]) / 1e9)
+    loop = loop_timing_analysis.loop_trace([data for _, data in bag.raw.get("/arm/loop_timing", [])])
+    return Flex2Recording(common / 1e9, x[i_state], x_ref[i_ref], torque[i_state], run.run_info, run.diagnostics,
+                          run.design, run.truncated, run.truncation_reason, duplicates, Path(path), drive, loop)
+
+
+def windowed_extremes(t: np.ndarray, e: np.ndarray, window: tuple[float, float]) -> dict:
+    """For each column: max |e| in the window and the signed value at that sample (Tables 3–7)."""
+    t0, t1 = window
+    mask = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
+    if not mask.any():
+        raise ValueError(f"no samples in the window [{t0}, {t1}] s (recording spans "
+                         f"{t[0] if len(t) else float('nan'):.3f}–{t[-1] if len(t) else float('nan'):.3f} s)")
+    ew = e[mask]
+    i = np.argmax(np.abs(ew), axis=0)
+    return {name: {"max_abs": float(abs(ew[i[k], k])), "signed": float(ew[i[k], k])}
+            for k, name in enumerate(ERROR_NAMES)}
+
+
+def analyse(rec: Flex2Recording, window: tuple[float, float] | None = None, published: dict | None = None) -> dict:
+    """The report of one run (report.json): errors in the window, currents, counts, the published match."""
+    if not len(rec.t):
+        raise ValueError(f"{rec.path}: no state with a matching reference was recorded")
+    if window is None:
+        window = tuple(rec.run_info.get("window", (rec.t[0], rec.t[-1])))
+    window_note = ""
+    t_end = float(rec.t[-1])
+    if float(window[0]) >= t_end:
+        # A run shorter than the published window (a short test run): analyse its last quarter, and say so.
+        window_note = f"the run ends at {t_end:g} s, before the window {list(window)}: last quarter used"
+        window = (0.75 * t_end, t_end)
+    window = (float(window[0]), min(float(window[1]), t_end))
+    errors = windowed_extremes(rec.t, rec.errors, window)
+    settings = rec.run_info.get("settings", {})
+    k_t = float(settings.get("k_t", 0.8))
+    current = rec.motor_torque / k_t
+    sim = last_status_values(rec.diagnostics, "sim")
+    driver = last_status_values(rec.diagnostics, "current_driver")
+    report = {
+        "scenario": rec.run_info.get("scenario", "unknown"),
+        "system": "flex2",
+        "controller": settings.get("controller", "unknown"),
+        "settings": settings,
+        "error_definition": ERROR_READING,
+        "window": list(window),
+        "window_note": window_note,
+        "errors": errors,
+        "currents": {
+            "peak_abs_A": [float(v) for v in np.max(np.abs(current), axis=0)],
+            "steady_A": [float(v) for v in current[-1]],
+            "note": "motor current at the start of each step; in policy mode the drive's current varies within the step",
+        },
+        "steps": int(sim.get("steps", len(rec.t) - 1)),
+        "wall_s": float(sim.get("wall_s", "nan")),
+        "steps_per_s": float(sim.get("steps_per_s", "nan")),
+        "counts": {
+            "rejected": int(driver.get("rejected", 0)),
+            "stale": int(sim.get("stale", 0)),
+            "retransmits": int(sim.get("retransmits", 0)),
+            "duplicate_states": int(rec.duplicates),
+            "saturated": int(driver.get("saturated", 0)),
+        },
+        "sim_exit_code": int(sim.get("exit_code", -1)) if sim else None,
+        "sim_message": next((d["message"] for d in reversed(rec.diagnostics) if d["name"] == "sim"), ""),
+        "truncated": rec.truncated,
+        "truncation_reason": rec.truncation_reason,
+        "design": rec.design,
+        "samples": int(len(rec.t)),
+    }
+    position = [ERROR_NAMES.index(n) for n in POSITION_ERRORS]
+    report["whole_run"] = {   # the transient, where a drive's limits show
+        "peak_abs": {ERROR_NAMES[c]: float(np.max(np.abs(rec.errors[:, c]))) for c in position},
+        "rms": {ERROR_NAMES[c]: float(np.sqrt(np.mean(rec.errors[:, c] ** 2))) for c in position},
+    }
+    if rec.drive is not None:
+        report["drive"] = drive_analysis.drive_report(rec.drive, float(settings.get("Ts", 1e-3)),
+                                                      float(settings.get("current_limit", math.inf)))
+        report["drive"]["ideal"] = twin_comparison(rec, {**settings, "mode": "ideal"}, window)
+    if rec.loop is not None:
+        report["realtime"] = loop_timing_analysis.timing_report(rec.loop, float(settings.get("Ts", 1e-3)),
+                                                                rec.diagnostics)
+        report["realtime"]["lockstep"] = twin_comparison(rec, settings, window)
+    if published and not window_note:
+        report["published"] = compare(errors, published)
+    return report
+
+
+@functools.lru_cache(maxsize=4)
+def _twin(settings_json: str):
+    from arm_common.system import simulate
+    return simulate("flex2", json.loads(settings_json))
+
+
+def twin_run(settings: dict):
+    """The numpy twin of a run's settings (it equals the lockstep stack bit for bit), or None."""
+    try:
+        twin = _twin(json.dumps(settings, sort_keys=True, default=float))
+    except (KeyError, ValueError):
+        return None
+    return None if twin.diverged_at is not None else twin
+
+
+def twin_comparison(rec: "Flex2Recording", settings: dict, window) -> dict | None:
+    """This run's window errors and whole-run RMS beside those of the twin of `settings`."""
+    twin = twin_run(settings)
+    if twin is None or twin.t[-1] < window[0]:
+        return None
+    e_twin = ERROR_SIGN * (twin.x - twin.extra["x_ref"])
+    ours, theirs = windowed_extremes(rec.t, rec.errors, window), windowed_extremes(twin.t, e_twin, window)
+    out = {}
+    for name in POSITION_ERRORS:
+        c = ERROR_NAMES.index(name)
+        out[name] = {"run": ours[name]["signed"], "twin": theirs[name]["signed"],
+                     "difference": ours[name]["signed"] - theirs[name]["signed"],
+                     "rms_run": float(np.sqrt(np.mean(rec.errors[:, c] ** 2))),
+                     "rms_twin": float(np.sqrt(np.mean(e_twin[:, c] ** 2)))}
+    return out
+
+
+def twin_table(rows: dict, ours: str, theirs: str) -> str:
+    """A run beside its numpy twin (flex2_analysis.twin_comparison): window errors and whole-run RMS."""
+    out = [f"| error | {ours} | {theirs} | difference | RMS, {ours} | RMS, {theirs} |", "|---|---|---|---|---|---|"]
+    for name, r in rows.items():
+        out.append(f"| {name} | {r['run']:.6g} | {r['twin']:.6g} | {r['difference']:+.3g} | {r['rms_run']:.4g} "
+                   f"| {r['rms_twin']:.4g} |")
+    return "\n".join(out)
+
+
+def compare(errors: dict, published: dict) -> dict:
+    """Ours beside the published value: relative difference, sign agreement."""
+    out = {}
+    for name, ref in published.items():
+        ours = errors[name]["signed"]
+        rel = (ours - ref) / abs(ref) if ref else math.nan
+        out[name] = {"published": ref, "ours": ours, "relative_difference": rel,
+                     "same_sign": bool(np.sign(ours) == np.sign(ref))}
+    return out

@@ -1,0 +1,73 @@
+"""The cost of a real-time run (`clock=realtime`), from its recording: latency classes, the step period's
+jitter, and the control errors beside those of the deterministic lockstep run of the same settings."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from arm_recording import cdr_arrays
+from arm_analysis.run_record import last_status_values
+
+CLASSES = ("on_time", "late", "too_late", "lost")
+
+
+@dataclass
+class LoopTrace:
+    t: np.ndarray           # s, the step each row ends
+    latency_s: np.ndarray   # its command's latency (NaN: not there by the tick)
+    tick_late_s: np.ndarray
+    period_s: np.ndarray
+    held: np.ndarray        # bool: the step ran on the previous command
+
+
+def loop_trace(raws: list[bytes]) -> LoopTrace | None:
+    if not raws:
+        return None
+    stamps, names, (_pos, _vel, eff) = cdr_arrays.series(raws, cdr_arrays.joint_state_layout)
+    first = cdr_arrays.first_of_each_stamp(stamps)
+    col = {n: eff[first, i] for i, n in enumerate(names)}
+    return LoopTrace(stamps[first] / 1e9, col["latency_s"], col["tick_late_s"], col["period_s"],
+                     col["held"] > 0.5)
+
+
+def timing_report(trace: LoopTrace, Ts: float, diagnostics: list) -> dict:
+    sim = last_status_values(diagnostics, "sim")
+    steps = len(trace.t)
+    counts = {c: int(sim.get(f"rt_{c}", 0)) for c in CLASSES}
+    period = trace.period_s[np.isfinite(trace.period_s)]
+    arrived = trace.latency_s[np.isfinite(trace.latency_s)]
+    pct = lambda a, q: float(np.percentile(a, q)) if len(a) else float("nan")   # noqa: E731
+    return {
+        "Ts": Ts,
+        "steps": steps,
+        "counts": counts,
+        "fractions": {c: counts[c] / steps if steps else float("nan") for c in CLASSES},
+        "held_steps": int(np.sum(trace.held)),
+        "latency_s": {"median": pct(arrived, 50), "p99": pct(arrived, 99), "max": pct(arrived, 100)},
+        "period_s": {"mean": float(np.mean(period)) if len(period) else float("nan"),
+                     "std": float(np.std(period)) if len(period) else float("nan"),
+                     "min": pct(period, 0), "max": pct(period, 100)},
+        "tick_late_s": {"p99": pct(trace.tick_late_s, 99), "max": pct(trace.tick_late_s, 100)},
+        # Simulated over wall time: below 1 when the sim cannot tick at 1/Ts.
+        "realtime_factor": Ts / float(np.mean(period)) if len(period) else float("nan"),
+    }
+
+
+def markdown(timing: dict, lockstep: dict | None) -> str:
+    Ts = timing["Ts"]
+    c, f = timing["counts"], timing["fractions"]
+    lines = [f"Real-time loop (Ts = {Ts:g} s, {timing['steps']} steps): commands on time (≤ 0.2·Ts) "
+             f"{c['on_time']} ({100 * f['on_time']:.1f} %), late (≤ Ts) {c['late']} ({100 * f['late']:.1f} %), "
+             f"too late (> Ts) {c['too_late']} ({100 * f['too_late']:.1f} %), lost {c['lost']}; "
+             f"{timing['held_steps']} steps ran on the previous command.",
+             "",
+             f"Latency median {1e3 * timing['latency_s']['median']:.3f} ms, p99 {1e3 * timing['latency_s']['p99']:.3f} ms, "
+             f"max {1e3 * timing['latency_s']['max']:.3f} ms. Step period mean {1e3 * timing['period_s']['mean']:.4f} ms, "
+             f"jitter (std) {1e3 * timing['period_s']['std']:.4f} ms, range {1e3 * timing['period_s']['min']:.3f}–"
+             f"{1e3 * timing['period_s']['max']:.3f} ms; tick lateness p99 {1e3 * timing['tick_late_s']['p99']:.3f} ms; "
+             f"simulated time ran at {timing['realtime_factor']:.3g}× the wall clock."]
+    if lockstep:
+        from arm_analysis.flex2.analysis import twin_table
+        lines += ["", twin_table(lockstep, "real-time", "lockstep (same settings)")]
+    return "\n".join(lines)

@@ -1,0 +1,442 @@
+"""rpp reports: the step metrics of a recording, the paper's claims beside them, the LQR gains; the rpp-compare sweep.
+
+Everything is read from the MCAP alone (/joint_states, /arm/reference, /diagnostics, /arm/controller_design):
+
+- y_j(t_k): the position of joint j on /joint_states; r_j: its reference on /arm/reference (paired by stamp).
+- u_j(t_k): the torque (joint 1) or force (joints 2, 3) held over [t_k, t_k+1). The sim publishes each state with
+  the torque of the step that ended there, so u_j(t_k) is the effort of the state stamped t_k+1; the last state has
+  none (NaN, never used).
+- Per joint (``joint_step``): overshoot, 10-90 % rise time, 2 % settling time (``arm_analysis.step_metrics``, target
+  = the reference), peak and RMS |u| and the largest change of u between samples (the kick of a step), over the
+  analysis window (default: the whole run). A time the response does not reach within the run is NaN in the
+  metrics and null in report.json.
+
+The paper's claims (section 5, read from its Figures 4-6) are tested with thresholds fixed here, before any run:
+"small overshoot" = more than ``NO_OVERSHOOT_PCT`` and at most ``SMALL_OVERSHOOT_PCT``; "no overshoot" = at most
+``NO_OVERSHOOT_PCT``; "smoothest torques" = the LQR has both the lowest peak |u| and the lowest largest change of u
+of the three controllers on that joint (decided by the sweep, which has all three).
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from arm_recording import cdr_arrays
+from arm_recording.bag_reader import read_bag
+from arm_analysis.run_record import last_status_values, run_record
+from arm_analysis.study import SweepRun
+from arm_control.rpp import lqr as rpp_lqr
+from arm_analysis.step_metrics import held_rms, step_metrics
+from arm_models.rpp.model import JOINT_NAMES
+
+RAW_TOPICS = ("/joint_states", "/arm/reference")   # read as arrays straight from CDR (cdr_arrays)
+COMPARED = ("pid_parallel", "pid_interactive", "lqr")
+LABELS = {"pid_parallel": "PID parallel (eq 9)", "pid_interactive": "PID interactive (eq 10)",
+          "pid_textbook_parallel": "PID textbook parallel", "pid_textbook_series": "PID textbook series",
+          "lqr": "LQR"}
+NO_OVERSHOOT_PCT = 0.5
+SMALL_OVERSHOOT_PCT = 10.0
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A qualitative statement of the source about one controller's overshoot on one joint."""
+
+    controller: str
+    joint: str
+    text: str
+    lo_pct: float   # the claim holds for lo < overshoot ≤ hi (lo = -inf: "at most hi")
+    hi_pct: float
+
+    def holds(self, overshoot_pct: float) -> bool:
+        return self.lo_pct < overshoot_pct <= self.hi_pct
+
+
+CLAIMS = (
+    Claim("pid_parallel", "joint1", "small overshoot", NO_OVERSHOOT_PCT, SMALL_OVERSHOOT_PCT),
+    Claim("pid_parallel", "joint2", "no overshoot", -math.inf, NO_OVERSHOOT_PCT),
+    Claim("pid_parallel", "joint3", "small overshoot", NO_OVERSHOOT_PCT, SMALL_OVERSHOOT_PCT),
+)
+
+
+# --- reading ----------------------------------------------------------------------------------------------------
+
+@dataclass
+class RppRecording:
+    t: np.ndarray          # (n,) s, stamps with both a state and a reference
+    y: np.ndarray          # (n, 3) joint positions
+    r: np.ndarray          # (n, 3) reference positions
+    u: np.ndarray          # (n, 3) torque/force held over [t_k, t_k+1); the last row NaN
+    run_info: dict
+    design: dict | None
+    diagnostics: list
+    truncated: bool
+    truncation_reason: str
+    path: Path = field(default=Path("."))
+
+
+def _columns(names: list[str], what: str) -> list[int]:
+    index = {n: i for i, n in enumerate(names)}
+    missing = [j for j in JOINT_NAMES if j not in index]
+    if missing:
+        raise ValueError(f"joints {missing} missing from {what} (names: {names})")
+    return [index[j] for j in JOINT_NAMES]
+
+
+def load_recording(path: str | Path) -> RppRecording:
+    bag = read_bag(path, topics=("/diagnostics", "/arm/controller_design"), raw_topics=RAW_TOPICS)
+    raw_states = [data for _, data in bag.raw.get("/joint_states", [])]
+    if not raw_states:
+        raise ValueError(f"{path}: no /joint_states in the recording")
+    stamps, names, (position, _, effort) = cdr_arrays.series(raw_states, cdr_arrays.joint_state_layout)
+    keep, cols = cdr_arrays.first_of_each_stamp(stamps), _columns(names, "/joint_states")
+    stamps, y, effort = stamps[keep], position[keep][:, cols], effort[keep][:, cols]
+    u = np.vstack([effort[1:], np.full((1, len(cols)), np.nan)])  # the effort of t_k+1 was held from t_k
+    ref_stamps, ref_names, ref_arrays = cdr_arrays.series([data for _, data in bag.raw.get("/arm/reference", [])],
+                                                          cdr_arrays.trajectory_layout)
+    if not len(ref_stamps):
+        raise ValueError(f"{path}: no /arm/reference in the recording")
+    ref_keep = cdr_arrays.first_of_each_stamp(ref_stamps)
+    r = ref_arrays[0][ref_keep][:, _columns(ref_names, "/arm/reference")]
+    common, i_state, i_ref = np.intersect1d(stamps, ref_stamps[ref_keep], return_indices=True)
+    run = run_record(bag)
+    return RppRecording(common / 1e9, y[i_state], r[i_ref], u[i_state], run.run_info, run.design, run.diagnostics,
+                        run.truncated, run.truncation_reason, Path(path))
+
+
+# --- metrics ----------------------------------------------------------------------------------------------------
+
+def joint_step(t: np.ndarray, y: np.ndarray, u: np.ndarray, target: float) -> dict:
+    """Step metrics of one joint; u[k] is held over [t_k, t_k+1), so u[-1] (after the last sample) is unused."""
+    m = step_metrics(t, y, target=target)
+    held = np.asarray(u[:-1], dtype=float)
+    return {"target": float(target), "final": float(y[-1]), "overshoot_pct": m.overshoot_pct,
+            "rise_s": m.rise_time, "settling_s": m.settling_time, "peak_effort": float(np.max(np.abs(held))),
+            "rms_effort": held_rms(t, u),
+            "max_effort_change": float(np.max(np.abs(np.diff(held, prepend=0.0))))}
+
+
+def step_table(t: np.ndarray, y: np.ndarray, r: np.ndarray, u: np.ndarray) -> dict:
+    """``joint_step`` of every joint; the target is the reference at the first sample (a step)."""
+    return {j: joint_step(t, y[:, k], u[:, k], r[0, k]) for k, j in enumerate(JOINT_NAMES)}
+
+
+def claim_rows(steps_by_controller: dict[str, dict]) -> list[dict]:
+    """The overshoot claims whose controller is in `steps_by_controller` ({controller: step table})."""
+    rows = []
+    for c in CLAIMS:
+        if c.controller in steps_by_controller:
+            measured = steps_by_controller[c.controller][c.joint]["overshoot_pct"]
+            rows.append({"controller": c.controller, "joint": c.joint, "claim": c.text,
+                         "overshoot_pct": measured, "agrees": c.holds(measured)})
+    return rows
+
+
+def smoothness_rows(steps_by_controller: dict[str, dict]) -> list[dict]:
+    """"LQR gives the smoothest torques", per joint, when the LQR and at least one other controller ran."""
+    others = [c for c in steps_by_controller if c != "lqr"]
+    if "lqr" not in steps_by_controller or not others:
+        return []
+    rows = []
+    for j in JOINT_NAMES:
+        lqr = steps_by_controller["lqr"][j]
+        agrees = all(lqr[key] < steps_by_controller[c][j][key]
+                     for c in others for key in ("peak_effort", "max_effort_change"))
+        rows.append({"joint": j, "claim": "LQR: smoothest torques", "agrees": agrees,
+                     "lqr_peak_effort": lqr["peak_effort"],
+                     "others_min_peak_effort": min(steps_by_controller[c][j]["peak_effort"] for c in others)})
+    return rows
+
+
+def lqr_reproduction() -> dict:
+    """Per joint: the published k beside control.lqr's with the printed weights and with R = 10⁴ (rpp_lqr)."""
+    out = {}
+    for j in JOINT_NAMES:
+        published = rpp_lqr.PUBLISHED_GAINS[j]
+        row = {"published": list(published)}
+        for which, weights in (("printed_weights", rpp_lqr.printed_weights(j)),
+                               ("reproducing_weights", rpp_lqr.reproducing_weights(j))):
+            k = rpp_lqr.gain_set(j, which)
+            row[which] = {"R": weights[1], "k": k.tolist(),
+                          "max_abs_difference": float(np.max(np.abs(k - np.asarray(published)))),
+                          "max_relative_difference": float(np.max(rpp_lqr.relative_gain_error(k, published)))}
+        out[j] = row
+    return out
+
+
+
+def _jsonable(value):
+    """NaN and ±inf → None (null: not reached / unlimited), recursively, so report.json is strict JSON."""
+    if isinstance(value, dict):
+        return {k: _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def analyse(rec: RppRecording, window: tuple[float, float] | None = None) -> dict:
+    """The report of one run (module docstring); non-finite numbers stay NaN/inf here (see ``_jsonable``)."""
+    if len(rec.t) < 2:
+        raise ValueError(f"{rec.path}: fewer than two states with a matching reference were recorded")
+    window = tuple(rec.run_info.get("window", (0.0, math.inf))) if window is None else tuple(window)
+    window = (max(float(window[0]), float(rec.t[0])), min(float(window[1]), float(rec.t[-1])))
+    mask = (rec.t >= window[0] - 1e-9) & (rec.t <= window[1] + 1e-9)
+    if mask.sum() < 2:
+        raise ValueError(f"fewer than two samples in the window {list(window)} s")
+    steps = step_table(rec.t[mask], rec.y[mask], rec.r[mask], rec.u[mask])
+    design = rec.design or {}
+    controller = design.get("controller", rec.run_info.get("settings", {}).get("controller", "unknown"))
+    joints = design.get("joints", {})
+    if controller == "lqr":
+        gains = {j: joints[j]["k"] for j in joints}
+    else:
+        gains = {j: {key: joints[j][key] for key in ("form", "K", "Ti", "Td", "kp", "ki", "kd")} for j in joints}
+    sim = last_status_values(rec.diagnostics, "sim")
+    driver = last_status_values(rec.diagnostics, "current_driver")
+    report = {
+        "scenario": rec.run_info.get("scenario", "unknown"),
+        "system": "rpp",
+        "controller": controller,
+        "model": design.get("model"),
+        "settings": rec.run_info.get("settings", {}),
+        "window": list(window),
+        "gains": gains,
+        "step": steps,
+        "claims": claim_rows({controller: steps}),
+        "steps": int(sim.get("steps", len(rec.t) - 1)),
+        "wall_s": float(sim.get("wall_s", "nan")),
+        "steps_per_s": float(sim.get("steps_per_s", "nan")),
+        "counts": {"rejected": int(driver.get("rejected", 0)), "stale": int(sim.get("stale", 0)),
+                   "retransmits": int(sim.get("retransmits", 0))},
+        "sim_exit_code": int(sim["exit_code"]) if "exit_code" in sim else None,
+        "sim_message": next((d["message"] for d in reversed(rec.diagnostics) if d["name"] == "sim"), ""),
+        "truncated": rec.truncated,
+        "truncation_reason": rec.truncation_reason,
+        "design": design,
+        "samples": int(mask.sum()),
+    }
+    if controller == "lqr":
+        report["published_gains"] = {j: list(rpp_lqr.PUBLISHED_GAINS[j]) for j in JOINT_NAMES}
+        report["lqr_reproduction"] = lqr_reproduction()
+    return report
+
+
+# --- markdown ---------------------------------------------------------------------------------------------------
+
+def _num(value, fmt: str = ".4g") -> str:
+    return "not reached" if value is None or not math.isfinite(value) else format(value, fmt)
+
+
+def metrics_table(steps_by_label: dict[str, dict], joint: str) -> str:
+    rows = ["| controller | overshoot % | rise 10-90 % [s] | settling 2 % [s] | peak abs u | RMS u | "
+            "largest change of u |", "|---|---|---|---|---|---|---|"]
+    for label, steps in steps_by_label.items():
+        m = steps[joint]
+        rows.append(f"| {label} | {_num(m['overshoot_pct'], '.2f')} | {_num(m['rise_s'], '.3f')} | "
+                    f"{_num(m['settling_s'], '.3f')} | {_num(m['peak_effort'])} | {_num(m['rms_effort'])} | "
+                    f"{_num(m['max_effort_change'])} |")
+    return "\n".join(rows)
+
+
+def claims_table(claims: list[dict], smoothness: list[dict] = ()) -> str:
+    rows = ["| the paper (section 5, Figures 4-6) | the model, through the stack | verdict |", "|---|---|---|"]
+    for c in claims:
+        rows.append(f"| {LABELS[c['controller']]}, {c['joint']}: {c['claim']} | overshoot "
+                    f"{_num(c['overshoot_pct'], '.2f')} % | {'agrees' if c['agrees'] else '**disagrees**'} |")
+    for s in smoothness:
+        rows.append(f"| {s['claim']}, {s['joint']} | peak abs u {_num(s['lqr_peak_effort'])} against "
+                    f"{_num(s['others_min_peak_effort'])} for the best PID | "
+                    f"{'agrees' if s['agrees'] else '**disagrees**'} |")
+    return "\n".join(rows)
+
+
+def disagreements(claims: list[dict], smoothness: list[dict] = ()) -> str:
+    """One plain sentence on where the model and the paper disagree."""
+    bad = [f"{LABELS[c['controller']]} on {c['joint']} gives {c['overshoot_pct']:.1f} % overshoot where the paper "
+           f"shows {c['claim']}" for c in claims if not c["agrees"]]
+    bad += [f"the LQR's torques on {s['joint']} are not the smoothest" for s in smoothness if not s["agrees"]]
+    if not bad:
+        return "The model agrees with every claim tested here."
+    return "The model disagrees with the paper: " + "; ".join(bad) + "."
+
+
+def gains_table(reproduction: dict, used: dict | None = None) -> str:
+    head = "| joint | " + ("used | " if used else "") + "published | control.lqr, printed Q, R | " \
+           "control.lqr, printed Q, R = 10⁴ (joints 1, 2) |"
+    rows = [head, "|---|" + ("---|" if used else "") + "---|---|---|"]
+    fmt = lambda k: "[" + ", ".join(f"{v:.4f}" for v in k) + "]"  # noqa: E731  (the source prints 4 decimals)
+    for j, row in reproduction.items():
+        cells = [j] + ([fmt(used[j])] if used else []) + [fmt(row["published"])]
+        for which in ("printed_weights", "reproducing_weights"):
+            w = row[which]
+            cells.append(f"{fmt(w['k'])} (R = {w['R']:g}; max diff {w['max_abs_difference']:.1e})")
+        rows.append("| " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+WEIGHTS_TEXT = ("With the printed A, B, Q and R, `control.lqr` gives the published k of joint 3 only. The printed Q "
+                "with R = 10⁴ = 100² (100 times the printed R = 100) gives joints 1 and 2: A's first column is zero, "
+                "so k₁ = −√(Q₁₁/R) exactly, and the published k₁ (−0.0100, −0.0141) fixes R = 10⁴; the other entries "
+                "then agree to the four printed decimals (joint 1's last digits with A[3, 2] = 5/3 for the printed "
+                "1.667).")
+
+
+def dominant_real_pole(poles) -> float | None:
+    """The slowest pole if it is real and at least 10 times slower than every other, else None."""
+    ordered = sorted((abs(re), im) for re, im in poles)
+    if not ordered or ordered[0][1] != 0.0 or (len(ordered) > 1 and 10 * ordered[0][0] > ordered[1][0]):
+        return None
+    return -ordered[0][0]
+
+
+def unreached_notes(report: dict) -> list[str]:
+    """A line per joint whose rise or settling time the run did not reach, with the LQR's dominant pole if any."""
+    notes = []
+    joints = (report.get("design") or {}).get("joints", {})
+    for j in JOINT_NAMES:
+        m = report["step"][j]
+        if math.isfinite(m["rise_s"]) and math.isfinite(m["settling_s"]):
+            continue
+        note = f"{j}: not reached within the run."
+        pole = dominant_real_pole(joints.get(j, {}).get("closed_loop_poles", []))
+        if pole is not None:
+            tau = -1.0 / pole
+            note += (f" Its closed-loop response is first-order: the pole {pole:.3g} 1/s (τ = {tau:.3g} s) "
+                     f"dominates, so a 10-90 % rise takes τ ln 9 ≈ {tau * math.log(9):.3g} s and 2 % settling "
+                     f"τ ln 50 ≈ {tau * math.log(50):.3g} s.")
+        notes.append(note)
+    return notes
+
+
+def markdown(report: dict) -> str:
+    s = report["settings"]
+    lines = [f"# {report['scenario']}: {LABELS.get(report['controller'], report['controller'])}", "",
+             f"model `{report['model']}`, step {s.get('step')}, Ts = {s.get('Ts')} s, duration {s.get('duration')} s, "
+             f"window [{report['window'][0]:g}, {report['window'][1]:g}] s; u = joint torque [N·m] / force [N].", ""]
+    for j in JOINT_NAMES:
+        lines += [f"## {j}", "", metrics_table({LABELS.get(report["controller"], report["controller"]):
+                                                 report["step"]}, j), ""]
+    notes = unreached_notes(report)
+    if notes:
+        lines += notes + [""]
+    if report["controller"] == "lqr":
+        lines += ["## LQR gains (u = −k x)", "", gains_table(report["lqr_reproduction"], report["gains"]), "",
+                  WEIGHTS_TEXT, ""]
+    if report["claims"]:
+        lines += ["## The paper's claims", "", claims_table(report["claims"]), "", disagreements(report["claims"]), ""]
+    lines.append(f"Run: {report['steps']} steps, {report['wall_s']:.2f} s wall ({report['steps_per_s']:.0f} steps/s); "
+                 f"rejected {report['counts']['rejected']}, stale {report['counts']['stale']}, retransmits "
+                 f"{report['counts']['retransmits']}; sim: {report['sim_message']}"
+                 + (f"; recording TRUNCATED ({report['truncation_reason']})" if report["truncated"] else ""))
+    return "\n".join(lines) + "\n"
+
+
+# --- plots ------------------------------------------------------------------------------------------------------
+
+def plot_joints(curves: dict[str, RppRecording], out_dir: Path, prefix: str, title: str) -> list[Path]:
+    """One figure per joint (the source's Figures 4-6): position and reference above, u below, every curve."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    files = []
+    for k, j in enumerate(JOINT_NAMES):
+        fig, (ax_y, ax_u) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, height_ratios=(2, 1))
+        for label, rec in curves.items():
+            ax_y.plot(rec.t, rec.y[:, k], label=label)
+            ax_u.step(rec.t[:-1], rec.u[:-1, k], where="post", label=label)  # held over each step
+        first = next(iter(curves.values()))
+        ax_y.plot(first.t, first.r[:, k], "k--", lw=0.8, label="reference")
+        ax_y.set_ylabel("position [rad]" if j == "joint1" else "position [m]")
+        ax_y.set_title(f"{title}: {j}")
+        ax_y.legend()
+        ax_y.grid(True, alpha=0.3)
+        ax_u.set_yscale("symlog", linthresh=1.0)  # PID kicks of 1e4-1e5 beside LQR efforts below 10
+        ax_u.set_ylabel("u [N·m]" if j == "joint1" else "u [N]")
+        ax_u.set_xlabel("t [s]")
+        ax_u.grid(True, alpha=0.3)
+        fig.tight_layout()
+        path = out_dir / f"{prefix}_{j}.png"
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        files.append(path)
+    return files
+
+
+def analyse_recording(path, window=None, plots: bool = True) -> dict:
+    """Read the recording, analyse it, write report.json, report.md and step_joint*.png next to it."""
+    path = Path(path)
+    rec = load_recording(path)
+    report = analyse(rec, window)
+    out_dir = path if path.is_dir() else path.parent
+    (out_dir / "report.json").write_text(json.dumps(_jsonable(report), indent=2, allow_nan=False))
+    (out_dir / "report.md").write_text(markdown(report))
+    if plots:
+        plot_joints({LABELS.get(report["controller"], report["controller"]): rec}, out_dir, "step",
+                    report["scenario"])
+    return report
+
+
+# --- the rpp-compare sweep --------------------------------------------------------------------------------------
+
+def _from_json(steps: dict) -> dict:
+    """A step table read back from report.json (null → NaN)."""
+    return {j: {k: (math.nan if v is None else v) for k, v in m.items()} for j, m in steps.items()}
+
+
+class RppCompare:
+    """`arm sweep rpp-compare`: the three controllers of the source, one run each, then one comparison."""
+
+    def runs(self, sets: dict) -> list[SweepRun]:
+        if "controller" in sets:
+            raise ValueError("rpp-compare sets each run's controller itself; do not --set controller")
+        return [SweepRun(c, "rpp-step", {**sets, "controller": c}) for c in COMPARED]
+
+    def summarize(self, reports: dict, failures: dict, out_dir: Path) -> str:
+        steps = {name: _from_json(reports[name]["step"]) for name in COMPARED if name in reports}
+        by_label = {LABELS[name]: table for name, table in steps.items()}
+        claims, smooth = claim_rows(steps), smoothness_rows(steps)
+        curves, unplotted = {}, []
+        for name in steps:
+            try:
+                curves[LABELS[name]] = load_recording(out_dir / name)
+            except (OSError, ValueError) as err:
+                unplotted.append(f"- {name}: not plotted, its recording is unreadable ({err})")
+        if curves:
+            plot_joints(curves, out_dir, "compare", "rpp step of 10")
+        first = next(iter(reports.values()), {})
+        s = first.get("settings", {})
+        lines = ["# rpp-compare: PID (parallel, interactive) against per-joint LQR", "",
+                 f"Step of {s.get('step')} on every joint at t = 0, Ts = {s.get('Ts')} s, {s.get('duration')} s. "
+                 "Each controller runs on its own design model (PIDs: the transfer functions, eqs 20-22; LQR: the "
+                 "printed state-space models of section 3.2; docs/rpp.md).", ""]
+        for j in JOINT_NAMES:
+            lines += [f"## {j}", "", metrics_table(by_label, j), "", f"![{j}](compare_{j}.png)", ""]
+        for name in steps:
+            notes = unreached_notes({**reports[name], "step": steps[name]})
+            lines += [f"{LABELS[name]}, " + note for note in notes] + ([""] if notes else [])
+        lines += ["## The paper's claims beside the model", "", claims_table(claims, smooth), "",
+                  disagreements(claims, smooth), "",
+                  "The paper attributes joint 2's missing overshoot to gravity; the decoupled model G2 = 2/(2s² + 1) "
+                  "it gives has no gravity term.", "",
+                  "## LQR gains: used, published, and the weights that reproduce them", "",
+                  gains_table(lqr_reproduction(), reports["lqr"]["gains"] if "lqr" in reports else None), "",
+                  WEIGHTS_TEXT, ""]
+        problems = [f"- {name}: {_headline(problem)}" for name, problem in failures.items()] + unplotted
+        if problems:
+            lines += ["## Failed runs", ""] + problems
+        return "\n".join(lines)
+
+
+def _headline(problem: str) -> str:
+    """The launcher's "stack: ..." line of a failed run's stderr, else its first line."""
+    lines = problem.splitlines() or [""]
+    return next((line.strip() for line in lines if line.startswith("stack:")), lines[0])
+
+
+SWEEP = RppCompare()

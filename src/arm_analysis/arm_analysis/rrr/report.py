@@ -1,0 +1,428 @@
+"""The report of an rrr run, read from its recording alone: Table 4's metrics, tracking, plots; the Table 4 sweep.
+
+Planned torques: the `effort` of /arm/reference at the planned samples t_0 … t_N (N = duration / Ts; the reference
+node hands out the planner's samples). Applied torques: k_t × the current the driver held over [t_k, t_k+1) on
+/arm/motor_current, at the same samples (the sim runs N + 1 steps for that). Both get the source's metrics
+(eq 60): E = mean over samples of √(τᵀτ), ‖τ_i‖∞ = max |τ_i|. Tracking: the end effector p(q(t_k)) of
+/joint_states against the square p_d(t_k), and the joints against the reference.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from arm_recording.bag_reader import joint_state_arrays, read_bag
+from arm_analysis.run_record import last_status_values, run_record
+from arm_analysis.study import SweepRun
+from arm_control.rrr.planning import LOCAL_METHODS, TABLE4_CASES, TABLE4_PUBLISHED, square_path, torque_metrics
+from arm_models.rrr.model import forward_kinematics, joint_positions
+from arm_models.rrr.parameters import JOINT_NAMES, MOTOR_NAMES, RRR_MODEL_PARAMETERS, model_from_config
+
+ANALYSED_TOPICS = ("/joint_states", "/arm/reference", "/arm/motor_current", "/diagnostics")
+PLANT_MASS_MATRIX = "textbook"   # the sim and the controller model the rigid arm whatever the planner used
+
+
+def situation(case: str) -> str:
+    """Table 4's 'Situação' column for a case (b–h as we read them: docs/rrr.md)."""
+    spec = TABLE4_CASES[case]
+    if spec.method in LOCAL_METHODS:
+        k = "k optimised" if "k" in spec.optimise else f"k = {spec.k:g}"
+        alpha = "α_1A optimised" if "alpha_1a" in spec.optimise else f"α_1A = {spec.alpha_1a_deg:g}°"
+        return f"{k}; {alpha}"
+    if "vertex_alphas" in spec.optimise:
+        return "α at the 5 vertices optimised"
+    return f"α_1A = {spec.alpha_1a_deg:g}°; 60°, 45°, 22.5°, 18°"
+
+
+# ------------------------------------------------------------------------------------------ reading ---------------
+
+@dataclass
+class RrrRecording:
+    t: np.ndarray             # (n,) planned sample times present in the recording [s]
+    q_ref: np.ndarray         # (n, 3) reference q, q̇, q̈ and planned τ
+    qd_ref: np.ndarray
+    qdd_ref: np.ndarray
+    tau_planned: np.ndarray
+    q: np.ndarray             # (n, 3) measured joints at t (NaN where no state was recorded)
+    qd: np.ndarray
+    tau_applied: np.ndarray   # (n, 3) k_t × held current (NaN where none was recorded)
+    expected_samples: int
+    run_info: dict
+    diagnostics: list
+    truncated: bool
+    truncation_reason: str
+    path: Path = field(default=Path("."))
+
+    def node(self, name: str) -> dict:
+        return self.run_info.get("nodes", {}).get(name, {})
+
+
+def plant_model(rec: RrrRecording):
+    """The simulated arm of the run (its sim parameters; Table 2 when the recording does not say)."""
+    sim = rec.node("sim")
+    return model_from_config({p.name: sim.get(p.name, p.default) for p in RRR_MODEL_PARAMETERS})
+
+
+def _stamp(msg) -> int:
+    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+
+
+def _reference(bag) -> dict[int, tuple]:
+    """stamp → (q, q̇, q̈, τ) of /arm/reference, the first message of each stamp."""
+    out = {}
+    for _, msg in bag.messages.get("/arm/reference", []):
+        stamp = _stamp(msg)
+        if stamp in out:
+            continue
+        index = [list(msg.joint_names).index(j) for j in JOINT_NAMES]
+        point = msg.points[0]
+        out[stamp] = tuple(np.array([getattr(point, f)[i] for i in index], dtype=float)
+                           for f in ("positions", "velocities", "accelerations", "effort"))
+    return out
+
+
+def _currents(bag) -> dict[int, list]:
+    """stamp → the motor currents the driver held (the first message of each stamp). Read by name: a command the
+    driver's watchdog flagged carries extra labelled entries."""
+    out = {}
+    for _, msg in bag.messages.get("/arm/motor_current", []):
+        stamp = _stamp(msg)
+        if stamp not in out:
+            index = {n: i for i, n in enumerate(msg.name)}
+            out[stamp] = [msg.effort[index[m]] for m in MOTOR_NAMES]
+    return out
+
+
+def _rows(stamps_ns, values, wanted) -> np.ndarray:
+    """Rows of `values` at the `wanted` stamps (NaN where missing)."""
+    where = {int(s): i for i, s in enumerate(stamps_ns)}
+    out = np.full((len(wanted), values.shape[1]), np.nan)
+    for row, s in enumerate(wanted):
+        if s in where:
+            out[row] = values[where[s]]
+    return out
+
+
+def load_recording(path) -> RrrRecording:
+    bag = read_bag(path, topics=ANALYSED_TOPICS)
+    run = run_record(bag)
+    info = run.run_info
+    ref_params = info.get("nodes", {}).get("rrr_reference", {})
+    ts_ns = int(round(ref_params.get("Ts", 1e-3) * 1e9))
+    n = int(round(ref_params.get("duration", 2.0) * 1e9 / ts_ns))
+    reference = _reference(bag)
+    wanted = [k * ts_ns for k in range(n + 1) if k * ts_ns in reference]
+    if not wanted:
+        raise ValueError(f"{path}: no /arm/reference sample of the planned trajectory was recorded")
+    q_ref, qd_ref, qdd_ref, tau = (np.array([reference[s][f] for s in wanted]) for f in range(4))
+    states = joint_state_arrays(bag, "/joint_states")
+    cols = [states.names.index(j) for j in JOINT_NAMES]
+    q = _rows(states.stamps_ns, states.position[:, cols], wanted)
+    qd = _rows(states.stamps_ns, states.velocity[:, cols], wanted)
+    k_t = float(info.get("nodes", {}).get("sim", {}).get("k_t", 1.0))
+    held = _currents(bag)
+    current = np.array([held.get(s, [np.nan] * 3) for s in wanted], dtype=float)
+    return RrrRecording(np.array(wanted) / 1e9, q_ref, qd_ref, qdd_ref, tau, q, qd, k_t * current, n + 1, info,
+                        run.diagnostics, run.truncated, run.truncation_reason, Path(path))
+
+
+# ----------------------------------------------------------------------------------------- analysis ---------------
+
+def _metrics(tau: np.ndarray) -> tuple[float, list]:
+    tau = tau[np.all(np.isfinite(tau), axis=1)]
+    if not len(tau):
+        return math.nan, [math.nan] * 3
+    E, tau_max = torque_metrics(tau)
+    return float(E), [float(v) for v in tau_max]
+
+
+def published_row(case: str, settings: dict) -> dict | None:
+    """The visible published row of the case, when the run is that case as printed (no k/α/Ts/duration change)."""
+    if case not in TABLE4_PUBLISHED:
+        return None
+    if settings.get("k") is not None or settings.get("alpha_1a_deg") is not None:
+        return None
+    if settings.get("Ts", 1e-3) != 1e-3 or settings.get("duration", 2.0) != 2.0:
+        return None
+    E, *tau_max = TABLE4_PUBLISHED[case]
+    return {"E": E, "tau_max": tau_max}
+
+
+def analyse(rec: RrrRecording, window=None) -> dict:
+    t0, t1 = (float(rec.t[0]), float(rec.t[-1])) if window is None else (float(window[0]), float(window[1]))
+    mask = (rec.t >= t0 - 1e-12) & (rec.t <= t1 + 1e-12)
+    if not mask.any():
+        raise ValueError(f"no planned sample in the window [{t0}, {t1}] s")
+    settings = rec.run_info.get("settings", {})
+    ref = rec.node("rrr_reference")
+    ctl = rec.node("rrr_controller")
+    case = str(settings.get("case", "?"))
+    model = plant_model(rec)
+    E, tau_max = _metrics(rec.tau_planned[mask])
+    E_applied, tau_max_applied = _metrics(rec.tau_applied[mask])
+    p_desired = square_path(rec.t[mask])[0]
+    measured = np.all(np.isfinite(rec.q[mask]), axis=1)
+    ee_error = np.linalg.norm(forward_kinematics(rec.q[mask], model)[:, :2] - p_desired, axis=1)[measured]
+    ref_error = np.linalg.norm(forward_kinematics(rec.q_ref[mask], model)[:, :2] - p_desired, axis=1)
+    joint_error = np.abs(rec.q[mask] - rec.q_ref[mask])[measured]
+    method = ref.get("method", TABLE4_CASES.get(case, (None,))[0])
+    vertex_alphas = None
+    if method not in LOCAL_METHODS and "later_alphas" in ref:
+        vertex_alphas = [math.degrees(a) for a in [ref["alpha_1a"], *ref["later_alphas"]]]
+    sim = last_status_values(rec.diagnostics, "sim")
+    driver = last_status_values(rec.diagnostics, "current_driver")
+    report = {
+        "system": "rrr",
+        "scenario": rec.run_info.get("scenario", "unknown"),
+        "case": case,
+        "situation": situation(case) if case in TABLE4_CASES else "",
+        "method": method,
+        "optimised": list(TABLE4_CASES[case].optimise) if case in TABLE4_CASES else [],
+        "k": ref.get("k") if method in LOCAL_METHODS else None,
+        "alpha_1a_deg": math.degrees(ref["alpha_1a"]) if "alpha_1a" in ref else None,
+        "vertex_alphas_deg": vertex_alphas,
+        "mass_matrix": ref.get("mass_matrix", "textbook"),
+        "plant_mass_matrix": PLANT_MASS_MATRIX,
+        "E": E,
+        "tau_max": tau_max,
+        "E_applied": E_applied,
+        "tau_max_applied": tau_max_applied,
+        "published": published_row(case, settings) if window is None else None,
+        "tracking": {
+            "ee_max_m": float(np.max(ee_error)) if len(ee_error) else math.nan,
+            "ee_rms_m": float(np.sqrt(np.mean(ee_error ** 2))) if len(ee_error) else math.nan,
+            "ee_final_m": float(ee_error[-1]) if len(ee_error) else math.nan,
+            "joint_max_rad": float(np.max(joint_error)) if len(joint_error) else math.nan,
+            "reference_ee_max_m": float(np.max(ref_error)),
+        },
+        "controller": {"law": "computed torque + PD", "omega_n": ctl.get("omega_n"), "zeta": ctl.get("zeta"),
+                       "k_t": rec.node("sim").get("k_t"), "model": PLANT_MASS_MATRIX},
+        "window": [t0, t1],
+        "samples": int(mask.sum()),
+        "expected_samples": rec.expected_samples,
+        "steps": int(sim.get("steps", 0)),
+        "wall_s": float(sim.get("wall_s", "nan")),
+        "steps_per_s": float(sim.get("steps_per_s", "nan")),
+        "counts": {"rejected": int(driver.get("rejected", 0)), "saturated": int(driver.get("saturated", 0)),
+                   "stale": int(sim.get("stale", 0)), "retransmits": int(sim.get("retransmits", 0))},
+        "sim_exit_code": int(sim["exit_code"]) if "exit_code" in sim else None,
+        "sim_message": next((d["message"] for d in reversed(rec.diagnostics) if d["name"] == "sim"), ""),
+        "truncated": rec.truncated,
+        "truncation_reason": rec.truncation_reason,
+        "settings": settings,
+    }
+    if report["published"]:
+        pub = report["published"]
+        pub["E_relative_difference"] = (E - pub["E"]) / pub["E"]
+        pub["tau_max_relative_difference"] = [(a - b) / b for a, b in zip(tau_max, pub["tau_max"])]
+    return report
+
+
+# ----------------------------------------------------------------------------------------- writing ----------------
+
+def _row(label, E, tau_max, extra=""):
+    return f"| {label} | {E:.2f} | {tau_max[0]:.2f} | {tau_max[1]:.2f} | {tau_max[2]:.2f} |{extra}"
+
+
+def markdown(report: dict) -> str:
+    pub = report.get("published")
+    where = (f"α at the vertices = ({', '.join(f'{a:.2f}' for a in report['vertex_alphas_deg'])})°"
+             if report["vertex_alphas_deg"] else f"k = {report['k']:.6g}, α_1A = {report['alpha_1a_deg']:.4f}°")
+    lines = [
+        f"# {report['scenario']}: case {report['case']} ({report['situation']})",
+        "",
+        f"{report['method']}, {where}" + (f" (optimised: {', '.join(report['optimised'])})"
+                                          if report["optimised"] else ""),
+        f"Planned torques with the **{report['mass_matrix']}** mass matrix; the plant and the controller's model "
+        f"are {report['plant_mass_matrix']}. Metrics of eq 60 over {report['samples']} samples "
+        f"(t ∈ [{report['window'][0]:g}, {report['window'][1]:g}] s).",
+        "",
+        "| torques | E [N m] | ‖τ1‖∞ | ‖τ2‖∞ | ‖τ3‖∞ |",
+        "|---|---|---|---|---|",
+        _row("planned (reference)", report["E"], report["tau_max"]),
+        _row("applied (closed loop)", report["E_applied"], report["tau_max_applied"]),
+    ]
+    if pub:
+        lines.append(_row("published (Table 4)", pub["E"], pub["tau_max"]))
+        rel = [pub["E_relative_difference"], *pub["tau_max_relative_difference"]]
+        lines.append("| planned − published | " + " | ".join(f"{100 * r:+.2f} %" for r in rel) + " |")
+        if report["mass_matrix"] != "published":
+            lines += ["", "The published values need `--set mass_matrix=published` (appendix F's M11, docs/rrr.md)."]
+    tr = report["tracking"]
+    lines += [
+        "",
+        f"Tracking: end effector max {1e3 * tr['ee_max_m']:.3f} mm (rms {1e3 * tr['ee_rms_m']:.3f} mm, final "
+        f"{1e3 * tr['ee_final_m']:.3f} mm) from the square; joints max {tr['joint_max_rad']:.2e} rad from the "
+        f"reference (the Euler-planned reference itself is {1e3 * tr['reference_ee_max_m']:.3f} mm off the square).",
+        "",
+        f"Run: {report['steps']} steps, {report['wall_s']:.2f} s wall ({report['steps_per_s']:.0f} steps/s); "
+        f"rejected {report['counts']['rejected']}, stale {report['counts']['stale']}, retransmits "
+        f"{report['counts']['retransmits']}; sim: {report['sim_message']}"
+        + (f"; recording TRUNCATED ({report['truncation_reason']})" if report["truncated"] else "")
+        + ("" if report["samples"] == report["expected_samples"] or report["window"] != [0.0, 2.0]
+           else f"; only {report['samples']} of {report['expected_samples']} samples recorded"),
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def draw_plots(rec: RrrRecording, report: dict, out_dir: Path) -> list[Path]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    title = f"case {report['case']} ({report['situation']}), {report['mass_matrix']} M"
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
+    for j, ax in enumerate(axes):
+        ax.plot(rec.t, rec.tau_planned[:, j], label="planned")
+        ax.plot(rec.t, rec.tau_applied[:, j], "--", label="applied")
+        ax.set_ylabel(f"τ{j + 1} [N m]")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend()
+    axes[0].set_title(f"{title}: joint torques")
+    axes[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(out_dir / "torques.png", dpi=90)
+    plt.close(fig)
+
+    model = plant_model(rec)
+    measured = np.all(np.isfinite(rec.q), axis=1)
+    fig, ax = plt.subplots(figsize=(6.5, 6.5))
+    square = square_path(np.linspace(0.0, 2.0, 401))[0]
+    ax.plot(square[:, 0], square[:, 1], "k--", lw=1, label="square")
+    tip = forward_kinematics(rec.q[measured], model)
+    ax.plot(tip[:, 0], tip[:, 1], lw=1.5, label="end effector")
+    times = np.linspace(rec.t[0], rec.t[-1], 9)
+    for n, t in enumerate(times):
+        i = int(np.argmin(np.abs(rec.t - t)))
+        if not measured[i]:
+            continue
+        points = joint_positions(rec.q[i], model)
+        ax.plot(points[:, 0], points[:, 1], "o-", color=plt.cm.viridis(n / (len(times) - 1)), lw=2, ms=4,
+                label=f"t = {rec.t[i]:.2f} s")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
+    ax.set_title(f"{title}: the arm along the square")
+    fig.tight_layout()
+    fig.savefig(out_dir / "arm_square.png", dpi=90)
+    plt.close(fig)
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    err = np.linalg.norm(forward_kinematics(rec.q, model)[:, :2] - square_path(rec.t)[0], axis=1)
+    a1.plot(rec.t, 1e3 * err)
+    a1.set_ylabel("|p − p_d| [mm]")
+    a1.grid(True, alpha=0.3)
+    a1.set_title(f"{title}: tracking")
+    for j in range(3):
+        a2.plot(rec.t, rec.q[:, j] - rec.q_ref[:, j], label=f"θ{j + 1} − θ{j + 1},ref")
+    a2.set_ylabel("joint error [rad]")
+    a2.set_xlabel("t [s]")
+    a2.legend()
+    a2.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out_dir / "tracking.png", dpi=90)
+    plt.close(fig)
+    return [out_dir / "torques.png", out_dir / "arm_square.png", out_dir / "tracking.png"]
+
+
+def analyse_recording(path, window=None, plots: bool = True) -> dict:
+    """Read the recording, analyse it, write report.json/report.md/plots next to it; return the report."""
+    path = Path(path)
+    rec = load_recording(path)
+    report = analyse(rec, window)
+    out_dir = path if path.is_dir() else path.parent
+    (out_dir / "report.json").write_text(json.dumps(report, indent=2, default=float))
+    (out_dir / "report.md").write_text(markdown(report))
+    if plots:
+        draw_plots(rec, report, out_dir)
+    return report
+
+
+# ------------------------------------------------------------------------------------------- sweep ----------------
+
+class Table4Sweep:
+    """`arm sweep rrr-table4`: every case of Table 4 through the stack, with the published mass matrix unless
+    `--set mass_matrix=textbook`; the comparison beside the visible published rows."""
+
+    scenario = "rrr-square"
+
+    def runs(self, sets: dict) -> list[SweepRun]:
+        if "case" in sets:
+            raise ValueError("the rrr-table4 sweep sets `case` itself (one run per case of Table 4)")
+        overrides = {"mass_matrix": "published", **sets}
+        return [SweepRun(f"rrr-{case}", self.scenario, {"case": case, **overrides}) for case in TABLE4_CASES]
+
+    def summarize(self, reports: dict, failures: dict, out_dir: Path) -> str:
+        by_case = {r["case"]: r for r in reports.values()}
+        variants = sorted({r["mass_matrix"] for r in by_case.values()})
+        lines = [
+            "# rrr: Table 4 through the stack",
+            "",
+            f"Planned torques with the {', '.join(variants) or '?'} mass matrix (plant and controller: textbook). "
+            "Ours: the planned torques read from the recordings (the source's metric); applied: the closed loop's. "
+            "Published: the rows the spec shows (the others are held out).",
+            "",
+            "| case | situation | k | α_1A [°] | E | ‖τ1‖∞ | ‖τ2‖∞ | ‖τ3‖∞ | published E / ‖τ‖∞ | ΔE | E applied | "
+            "EE max [mm] |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for case in TABLE4_CASES:
+            r = by_case.get(case)
+            if r is None:
+                lines.append(f"| {case} | {situation(case)} | FAILED: {failures.get(f'rrr-{case}', 'no report')[:80]}"
+                             " |||||||||| ")
+                continue
+            pub = r.get("published")
+            pub_text = f"{pub['E']:.2f} / " + ", ".join(f"{v:.2f}" for v in pub["tau_max"]) if pub else "held out"
+            delta = f"{100 * pub['E_relative_difference']:+.2f} %" if pub else ""
+            k = f"{r['k']:.4f}" if r["k"] is not None else "–"
+            lines.append(f"| {case} | {r['situation']} | {k} | {r['alpha_1a_deg']:.3f} | {r['E']:.2f} | "
+                         + " | ".join(f"{v:.2f}" for v in r["tau_max"])
+                         + f" | {pub_text} | {delta} | {r['E_applied']:.2f} | {1e3 * r['tracking']['ee_max_m']:.3f} |")
+        lines += ["", "## Checks on our rows (each optimum's search space contains the fixed rows it is compared with)"]
+        lines += consistency_checks(by_case)
+        lines += ["", "## Where the source is inconsistent or silent", "", *SOURCE_NOTES]
+        (Path(out_dir) / "table4.json").write_text(json.dumps(
+            {case: {k: by_case[case][k] for k in ("situation", "k", "alpha_1a_deg", "vertex_alphas_deg", "E",
+                                                   "tau_max", "E_applied", "tau_max_applied", "published",
+                                                   "mass_matrix")}
+             for case in TABLE4_CASES if case in by_case}, indent=2, default=float))
+        return "\n".join(lines)
+
+
+def consistency_checks(by_case: dict) -> list[str]:
+    """E of an optimised row cannot exceed E of a row inside its search space (else the optimiser missed)."""
+    pairs = []
+    for p in ("1", "2"):
+        pairs += [(f"{p}b", f"{p}a"), (f"{p}d", f"{p}c"), (f"{p}f", f"{p}e")]
+        pairs += [(f"{p}g", f"{p}{x}") for x in "ace"]
+        pairs += [(f"{p}h", f"{p}{x}") for x in "abcdefg"]
+    pairs += [("4", f"5{x}") for x in "abc"]
+    out = []
+    for better, other in pairs:
+        if better in by_case and other in by_case:
+            a, b = by_case[better]["E"], by_case[other]["E"]
+            ok = a <= b + 1e-9 * max(1.0, abs(b))
+            out.append(f"- E({better}) = {a:.3f} ≤ E({other}) = {b:.3f}: {'holds' if ok else 'VIOLATED'}")
+    return out or ["- (not enough rows)"]
+
+
+SOURCE_NOTES = [
+    "- Rows b–h: their situations are held out. Section 3.1 names four situations for eight letters; we read "
+    "b–f as k = 0 / k optimised at α_1A = 0°, 15°, 30° and g, h as α_1A optimised with k = 0 / k optimised "
+    "(docs/rrr.md). Figure 10 lists c–f but not b, consistent with 1b = 1a when the optimum k is 0.",
+    "- Appendix F's M11 counts the m3 term twice (inside the m2 bracket). The visible rows are reproduced only "
+    "with it (`mass_matrix=published`); it is not a rigid-body inertia, so the plant never uses it.",
+    "- The printed loop evaluates c and J̇ with joint velocities it never updates; the table needs the current ones.",
+    "- Section 4.3 gives 'five orientations at the vertices 1, 2, 3 and 4' for cases 3, 4: vertex 1 counts twice "
+    "(α_1A ≠ α_1D), so five values.",
+    "- The conclusions say optimising k alone may even worsen the dynamic performance. k = 0 lies inside the "
+    "search interval, so an optimised k can only lower E; only ‖τ‖∞ can grow (see the checks above).",
+]
+
+SWEEP = Table4Sweep()

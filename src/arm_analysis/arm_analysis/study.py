@@ -1,0 +1,15 @@
+"""What a study is made of, without the machinery that runs it: the runs it asks for.
+
+A study (`arm sweep NAME`) offers `runs(sets) -> list[SweepRun]` and
+`summarize(reports, failures, out_dir[, sets]) -> str` (markdown; it writes what else it needs into out_dir).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    name: str
+    scenario: str
+    overrides: dict = field(default_factory=dict)

@@ -1,0 +1,20 @@
+from setuptools import find_packages, setup
+
+PACKAGE = "arm_analysis"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    description="The analysis of a recording without ROS: the stamp-paired loader, reports, plots and studies.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [],
+    },
+)

@@ -1,0 +1,25 @@
+"""Gravity feedforward ũ of flex2, evaluated at the reference state x̃.
+
+- ``published`` (eq 2.50): ũ1 = p11 g1 + p12 g2, ũ2 = p21 g1 + p22 g2 with P and g of the model variant.
+  Kept as printed: it has units of acceleration, not current.
+- ``physical``: the motor current that holds x̃ against gravity through the spring at rest,
+  k_t ũ = G(x̃) (link static balance τs = G, motor k_t U = τs).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from arm_models.flex2 import model as fm
+
+FEEDFORWARDS = ("published", "physical", "none")
+
+
+def feedforward_current(params: fm.Flex2Params, kind: str, x_ref: np.ndarray) -> np.ndarray:
+    if kind == "none":
+        return np.zeros(2)
+    G = fm.gravity(params, x_ref[0], x_ref[2])
+    if kind == "published":
+        return fm.link_inverse_inertia(params, x_ref[2]) @ G
+    if kind == "physical":
+        return G / params.k_t
+    raise ValueError(f"feedforward must be one of {FEEDFORWARDS}, got {kind!r}")

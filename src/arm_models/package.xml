@@ -1,0 +1,19 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>arm_models</name>
+  <version>0.1.0</version>
+  <description>The arm models without ROS: flex2, rrr and rpp equations, parameters and their discrete plants.</description>
+  <maintainer email="maintainers@arm-stack.invalid">arm stack maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>arm_common</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

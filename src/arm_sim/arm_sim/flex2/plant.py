@@ -1,0 +1,49 @@
+"""flex2 as the simulator runs it: the model of `arm_models.flex2.model` and its stiff exponential stepper."""
+from __future__ import annotations
+
+import numpy as np
+
+from arm_common.parameters import Param
+from arm_models.flex2.model import JOINT_NAMES, MOTOR_NAMES, Flex2Params, derivative, input_matrix, jacobian
+from arm_models.flex2.parameters import FLEX2_MODEL_PARAMETERS
+from arm_sim.stiff_step import ExponentialStepper
+
+
+FLEX2_SIM_PARAMETERS = FLEX2_MODEL_PARAMETERS + (
+    Param("substeps", "int", 10, "exponential-Euler sub-steps per control period", min=1, max=10000),
+)
+
+
+class Flex2Plant:
+    """flex2 as the simulator runs it: the immutable model plus its stiff stepper (state lives outside)."""
+
+    joint_names = JOINT_NAMES
+    motor_names = MOTOR_NAMES
+    supports_policy = True
+
+    def __init__(self, params: Flex2Params, period: float, substeps: int):
+        self.params = params
+        self.period = period
+        self.stepper = ExponentialStepper(lambda x, U: derivative(params, x, U),
+                                          lambda x: jacobian(params, x), input_matrix(params),
+                                          period, substeps)
+
+    def initial_state(self) -> np.ndarray:
+        return np.zeros(8)  # Table 2: x(0) = 0
+
+    def statistics(self) -> dict:
+        return {"jacobian_updates": self.stepper.jacobian_updates}
+
+    def step(self, x: np.ndarray, law) -> np.ndarray:
+        return self.stepper.step(x, law)
+
+    def measure(self, x: np.ndarray, current: np.ndarray):
+        """/joint_states: positions, velocities, and as effort the spring torque on each link and the motor
+        torque k_t U on each motor [N·m]."""
+        p = self.params
+        tau_s = p.b_s * (x[[5, 7]] - x[[1, 3]]) + p.k_s * (x[[4, 6]] - x[[0, 2]])
+        return x[0::2], x[1::2], np.concatenate([tau_s, p.k_t * np.asarray(current, dtype=float)])
+
+
+def plant_from_config(config: dict) -> Flex2Plant:
+    return Flex2Plant(Flex2Params.from_config(config), config["Ts"], config["substeps"])
