@@ -8,6 +8,9 @@
   <license>Apache-2.0</license>
 
   <exec_depend>arm_common</exec_depend>
+  <exec_depend>arm_models</exec_depend>
+  <exec_depend>arm_control</exec_depend>
+  <exec_depend>arm_motor_drive</exec_depend>
   <exec_depend>arm_recording</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -8,9 +8,12 @@
   <license>Apache-2.0</license>
 
   <exec_depend>arm_common</exec_depend>
+  <exec_depend>arm_models</exec_depend>
   <exec_depend>arm_sim</exec_depend>
   <exec_depend>arm_control</exec_depend>
   <exec_depend>arm_motor_drive</exec_depend>
+  <exec_depend>arm_recording</exec_depend>
+  <exec_depend>arm_analysis</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

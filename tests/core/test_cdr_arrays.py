@@ -51,4 +51,19 @@ def test_one_point_trajectory_series():
     raw = bytes(store.serialize_cdr(msg, "trajectory_msgs/msg/JointTrajectory"))
     stamps, names, (p, v, a, e) = cdr_arrays.series([raw, raw], cdr_arrays.trajectory_layout)
     assert names == ["a", "b"] and stamps[0] == 2_000_000_005
-    assert np.array_equal(a, [[5, 6], [5, 6]]) and e.shape == (2, 0)
+    assert np.array_equal(a, [[5, 6], [5, 6]]) and e.shape == (2, 2) and np.isnan(e).all()   # no effort sent
+
+
+def test_a_message_with_other_names_adds_columns_by_name():
+    raws = [joint_state(1, ["a", "b"], [1, 2], [], []),
+            joint_state(2, ["b", "a", "w"], [20, 10, 99], [], []),    # reordered, and one name more
+            joint_state(3, ["a", "b"], [3, 4], [], [])]
+    stamps, names, (pos, vel, _) = cdr_arrays.series(raws, cdr_arrays.joint_state_layout)
+    assert names == ["a", "b", "w"] and np.array_equal(stamps, [1, 2, 3])
+    assert np.array_equal(pos, [[1, 2, np.nan], [10, 20, 99], [3, 4, np.nan]], equal_nan=True)
+    assert np.isnan(vel).all()
+
+
+def test_more_values_than_names_is_an_error():
+    with pytest.raises(ValueError, match="3 values for 2 names"):
+        cdr_arrays.series([joint_state(1, ["a", "b"], [1, 2, 3], [], [])], cdr_arrays.joint_state_layout)

@@ -19,7 +19,7 @@ def _point_params(variant):
 
 
 def test_linear_limit_point_published_matches_spec_worst_over_the_start():
-    # The spec's ≈ 1.4e-4 s is the worst over the trajectory, which starts at x(0) = 0 (θ2 = 0, the
+    # docs/flex2-model.md's ≈ 1.4e-4 s is the worst over the trajectory, which starts at x(0) = 0 (θ2 = 0, the
     # straight arm); at the point reference itself (θ2 = π/2) the loop tolerates about 4× more.
     p, K = _point_params("published")
     with_start = fi.linear_zoh_limit(p, K, "point", [0.0], extra_states=[np.zeros(8)])

@@ -51,7 +51,7 @@ def test_static_state_with_equilibrium_current_is_an_equilibrium(variant):
 
 
 def test_published_motor_carries_the_printed_minus_ks_x1_load():
-    """The spec's check: at the published steady state the motor holds k_s(x1 + x5), about 942 N·m."""
+    """The published reading's check (docs/flex2-model.md): at the published steady state the motor holds k_s(x1 + x5), about 942 N·m."""
     p = fm.Flex2Params(variant="published")
     x = np.array([math.pi / 3 + 0.0202, 0, math.pi / 2 + 0.00544, 0, math.pi / 3 - 0.0186, 0, 0, 0])
     assert fm.equilibrium_current(p, x)[0] * p.k_t == pytest.approx(p.k_s * (x[0] + x[4]))

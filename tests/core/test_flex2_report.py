@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from arm_analysis.flex2.analysis import Flex2Recording, analyse
-from arm_analysis.flex2.report import markdown, plots
+from arm_analysis.flex2.report import draw_plots, markdown
 from arm_analysis.flex2.study import reduction_pct, study_tables
 
 
@@ -24,7 +24,7 @@ def synthetic_recording(offset=0.0):
 def test_every_plot_shows_the_recorded_curves(tmp_path):
     rec = synthetic_recording()
     report = analyse(rec)
-    data = plots(rec, report, tmp_path)
+    data = draw_plots(rec, report, tmp_path)
     assert set(data) == {"errors_position.png", "errors_velocity.png", "errors_steady.png", "angles_currents.png"}
     for name in data:
         assert (tmp_path / name).stat().st_size > 1000

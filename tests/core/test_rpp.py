@@ -1,4 +1,4 @@
-"""rpp (seed 003): joint models, forward kinematics, PID forms and conversions, discrete PID, LQR gains, step runs."""
+"""rpp (docs/rpp.md): joint models, forward kinematics, PID forms and conversions, discrete PID, LQR gains, step runs."""
 import math
 
 import numpy as np

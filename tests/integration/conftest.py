@@ -17,6 +17,28 @@ def topic_counts(bag) -> dict:
     return {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
 
 
+def recorded_joint_states(bag):
+    """/joint_states of a recording as arrays, the first copy of each stamp (a re-sent state is recorded twice)."""
+    from arm_recording.bag_reader import joint_state_arrays, read_bag
+    return joint_state_arrays(read_bag(bag, topics=["/joint_states"]), "/joint_states")
+
+
+def twin_joint_states(system_name: str, nodes: list):
+    """(joint names, stamps [ns], position, velocity) that the twin of a run's resolved nodes measures: each state
+    through the system's plant (`measure`, with the current applied over the step before), as the sim publishes it;
+    any system, without knowing its state layout. (The twin is System.simulate's, without resolving again.)"""
+    import numpy as np
+    from arm_common import system
+    arm_system = system.get(system_name)
+    run = arm_system.load("twin")(nodes)
+    sim = next(n for n in nodes if n.name == "sim").params
+    plant = arm_system.make_plant(sim)
+    applied = [np.zeros(len(plant.motor_names))] + list(run.current)
+    measured = [plant.measure(x, current) for x, current in zip(run.x, applied)]
+    stamps = np.arange(len(run.x), dtype=np.int64) * int(round(sim["Ts"] * 1e9))
+    return (list(plant.joint_names), stamps, np.array([m[0] for m in measured]), np.array([m[1] for m in measured]))
+
+
 def pytest_collection_modifyitems(config, items):
     if shutil.which("recorder") is None and not _installed("arm_recording", "recorder"):
         skip = pytest.mark.skip(reason="workspace not built/sourced: run the tests with ./arm test")

@@ -6,9 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arm_recording import cdr_arrays
-from arm_motor_drive.electrical import PERIOD_QUANTITIES
+from arm_analysis import report_writer
+from arm_analysis.load import Series
 from arm_models.flex2.parameters import motor_k_t
+from arm_motor_drive.electrical import PERIOD_QUANTITIES
 from arm_motor_drive.parameters import drive_settings
 
 
@@ -19,18 +20,15 @@ class DriveTrace:
     values: dict           # quantity -> (n, n_motors)
 
 
-def drive_trace(raws: list[bytes], t_end: float) -> DriveTrace | None:
-    """The labelled /arm/drive messages (``<quantity>/<motor>``, values in effort) as arrays, for the steps
-    the plant ran (before t_end: the driver also answers the final state, which starts no step)."""
-    if not raws:
+def drive_trace(drive: Series, t_end_ns: int) -> DriveTrace | None:
+    """The labelled /arm/drive series (``<quantity>/<motor>``, values in effort) for the steps the plant ran
+    (stamped before t_end_ns: the driver also answers the final state, which starts no step)."""
+    if not len(drive):
         return None
-    stamps, names, (_pos, _vel, eff) = cdr_arrays.series(raws, cdr_arrays.joint_state_layout)
-    first = cdr_arrays.first_of_each_stamp(stamps)
-    first = first[stamps[first] < round(t_end * 1e9)]
-    index = {n: i for i, n in enumerate(names)}
-    motors = [n.split("/", 1)[1] for n in names if n.startswith("i_ref/")]
-    values = {q: np.column_stack([eff[first, index[f"{q}/{m}"]] for m in motors]) for q in PERIOD_QUANTITIES}
-    return DriveTrace(stamps[first] / 1e9, motors, values)
+    rows = drive.stamps_ns < t_end_ns
+    motors = [n.split("/", 1)[1] for n in drive.names if n.startswith("i_ref/")]
+    values = {q: drive.columns("effort", [f"{q}/{m}" for m in motors])[rows] for q in PERIOD_QUANTITIES}
+    return DriveTrace(drive.t[rows], motors, values)
 
 
 def drive_report(trace: DriveTrace, Ts: float, current_limit: float) -> dict:
@@ -69,19 +67,16 @@ def markdown(drive: dict, settings: dict) -> str:
               ("copper_loss_J", "copper loss [J]")]
     for key, label in labels:
         rows.append(f"| {label} | " + " | ".join(f"{x:.4g}" for x in drive[key]) + " |")
-    if drive.get("ideal"):
-        from arm_analysis.flex2.analysis import twin_table
-        rows += ["", "The arm's errors against the ideal current source (the same settings with mode=ideal; "
-                 "window statistic and whole-run RMS):", "", twin_table(drive["ideal"], "this drive", "ideal")]
     return "\n".join(rows)
 
 
-def plot(trace: DriveTrace, Ts: float, title: str, path, save, errors: dict | None = None) -> None:
+def plot(trace: DriveTrace, Ts: float, title: str, path, data: dict | None = None,
+         errors: dict | None = None) -> None:
     """Commanded against delivered current, the bridge voltage, the electrical power per motor, and
     `errors` ({label: (t, e)}: the arm's errors with this drive and with the ideal current source)."""
-    import matplotlib.pyplot as plt
     v = trace.values
-    fig, axes = plt.subplots(4 if errors else 3, 1, figsize=(8, 10 if errors else 8), sharex=True)
+    fig = report_writer.figure(figsize=(8, 10 if errors else 8))
+    axes = fig.subplots(4 if errors else 3, 1, sharex=True)
     for m, motor in enumerate(trace.motors):
         axes[0].plot(trace.t, v["i_ref"][:, m], label=f"i_ref {motor}")
         axes[0].plot(trace.t, v["i_mean"][:, m], "--", label=f"i {motor}")
@@ -95,5 +90,4 @@ def plot(trace: DriveTrace, Ts: float, title: str, path, save, errors: dict | No
         ax.legend()
     axes[0].set_title(f"{title}: electrical drive")
     axes[-1].set_xlabel("t [s]")
-    save(fig, axes, path)
-    plt.close(fig)
+    report_writer.save_figure(fig, path, data)

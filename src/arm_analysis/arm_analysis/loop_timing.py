@@ -6,8 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arm_recording import cdr_arrays
-from arm_analysis.run_record import last_status_values
+from arm_analysis.load import Series, last_status_values
 
 CLASSES = ("on_time", "late", "too_late", "lost")
 
@@ -21,14 +20,12 @@ class LoopTrace:
     held: np.ndarray        # bool: the step ran on the previous command
 
 
-def loop_trace(raws: list[bytes]) -> LoopTrace | None:
-    if not raws:
+def loop_trace(timing: Series) -> LoopTrace | None:
+    """The /arm/loop_timing series (labelled entries, values in effort), or None in a lockstep run."""
+    if not len(timing):
         return None
-    stamps, names, (_pos, _vel, eff) = cdr_arrays.series(raws, cdr_arrays.joint_state_layout)
-    first = cdr_arrays.first_of_each_stamp(stamps)
-    col = {n: eff[first, i] for i, n in enumerate(names)}
-    return LoopTrace(stamps[first] / 1e9, col["latency_s"], col["tick_late_s"], col["period_s"],
-                     col["held"] > 0.5)
+    latency, tick_late, period, held = timing.columns("effort", ("latency_s", "tick_late_s", "period_s", "held")).T
+    return LoopTrace(timing.t, latency, tick_late, period, held > 0.5)
 
 
 def timing_report(trace: LoopTrace, Ts: float, diagnostics: list) -> dict:
@@ -54,7 +51,7 @@ def timing_report(trace: LoopTrace, Ts: float, diagnostics: list) -> dict:
     }
 
 
-def markdown(timing: dict, lockstep: dict | None) -> str:
+def markdown(timing: dict) -> str:
     Ts = timing["Ts"]
     c, f = timing["counts"], timing["fractions"]
     lines = [f"Real-time loop (Ts = {Ts:g} s, {timing['steps']} steps): commands on time (≤ 0.2·Ts) "
@@ -67,7 +64,4 @@ def markdown(timing: dict, lockstep: dict | None) -> str:
              f"jitter (std) {1e3 * timing['period_s']['std']:.4f} ms, range {1e3 * timing['period_s']['min']:.3f}–"
              f"{1e3 * timing['period_s']['max']:.3f} ms; tick lateness p99 {1e3 * timing['tick_late_s']['p99']:.3f} ms; "
              f"simulated time ran at {timing['realtime_factor']:.3g}× the wall clock."]
-    if lockstep:
-        from arm_analysis.flex2.analysis import twin_table
-        lines += ["", twin_table(lockstep, "real-time", "lockstep (same settings)")]
     return "\n".join(lines)

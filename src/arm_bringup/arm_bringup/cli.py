@@ -1,11 +1,15 @@
-"""`arm`: run scenarios through the distributed stack, analyse recordings, list scenarios.
+"""`arm`: run scenarios through the stack, analyse recordings, sweep studies, list what is installed.
 
     arm run SCENARIO [--set key=value ...] [--out DIR] [--watch]
     arm watch --domain N
-    arm analyze PATH [--window T0 T1] [--json]
-    arm sweep NAME [--jobs N] [--set key=value ...]
+    arm analyze PATH [--window T0 T1] [--json] [--out DIR]
+    arm sweep NAME [--jobs N] [--set key=value ...] [--results DIR] [--scheduler tcp://HOST:PORT] [--samples N]
     arm bench [--json] [--duration S] [--repeat N]
+    arm reindex BAG
     arm list
+
+Exit codes: 0 done, 1 internal error (traceback in the log file named), 2 bad input, 3 diverged, 4 a node
+failed, 5 a recording fault, 130 interrupted.
 """
 from __future__ import annotations
 
@@ -17,9 +21,11 @@ import sys
 import time
 from pathlib import Path
 
+from arm_analysis import report_writer
 from arm_common import scenarios, system
 from arm_common.paths import bags_dir
-from arm_bringup.launcher import LaunchError, launch
+from arm_common.errors import ArmError, run_guarded
+from arm_bringup.launcher import LaunchError, launch, layout_setting
 from arm_common.parameters import ParameterError
 
 PROGRESS = re.compile(rb"progress (\d+)/(\d+)")
@@ -33,12 +39,15 @@ def default_out(scn: scenarios.Scenario) -> Path:
 
 
 class ProgressBar:
-    """A one-line progress bar from the simulator's `progress k/N` log lines (stderr, not on pipes)."""
+    """Progress from the simulator's `progress k/N` log lines: a bar on a terminal, else a line every few seconds."""
+
+    LINE_EVERY_S = 5.0
 
     def __init__(self, stream=sys.stderr):
         self.stream = stream
         self.enabled = stream.isatty()
         self.last = None
+        self.last_line = time.monotonic()
 
     def __call__(self, sim_log: Path):
         try:
@@ -50,28 +59,35 @@ class ProgressBar:
         if not hits:
             return
         k, n = (int(v) for v in hits[-1])
-        if (k, n) == self.last:
-            return
-        self.last = (k, n)
-        frac = k / n if n else 0
-        bar = "#" * int(40 * frac)
-        text = f"\r[{bar:<40}] {100 * frac:5.1f} % step {k}/{n}"
-        if self.enabled:
-            self.stream.write(text)
-            self.stream.flush()
+        if (k, n) != self.last:
+            self.last = (k, n)
+            self.draw(k, n)
 
-    def close(self):
+    def draw(self, k: int, n: int) -> None:
+        frac = k / n if n else 0
+        if self.enabled:
+            self.stream.write(f"\r[{'#' * int(40 * frac):<40}] {100 * frac:5.1f} % step {k}/{n}")
+            self.stream.flush()
+        elif time.monotonic() - self.last_line >= self.LINE_EVERY_S:
+            self.last_line = time.monotonic()
+            print(f"progress: step {k}/{n} ({100 * frac:.1f} %)", file=self.stream, flush=True)
+
+    def close(self, completed: bool = False):
+        """completed: the run ended by itself, so the bar ends at 100 % (the last log line is up to 0.5 s old)."""
+        if completed and self.last:
+            n = self.last[1]
+            self.last_line = 0.0
+            self.draw(n, n)
         if self.enabled and self.last:
             self.stream.write("\n")
 
 
-def analyse_and_write(path: Path, window=None, plots=True, system_name: str | None = None):
-    """(report, its module): the analysis of the recording's system, written next to it."""
-    if system_name is None:
-        from arm_analysis.detect import detect_recording
-        system_name = detect_recording(path)
-    module = system.get(system_name).load("report")
-    return module.analyse_recording(path, window, plots), module
+def analyse_and_write(path: Path, window=None, plots=True, system_name: str | None = None, out: Path | None = None):
+    """(report, its module): the analysis of the recording's system, written into `out` (None: the bag)."""
+    from arm_analysis import load
+    rec = load(path)
+    module = system.get(system_name or rec.system).load("report")
+    return module.analyse_recording(rec, window, plots, out), module
 
 
 def cmd_run(args) -> int:
@@ -95,11 +111,9 @@ def cmd_run(args) -> int:
         from arm_bringup.watch import Watcher
         watchers.append(Watcher(domain).start())
     try:
-        compose = scn.settings.get("compose", False)
-        if not isinstance(compose, bool):
-            raise LaunchError(f"setting 'compose' = {compose!r} is invalid: allowed true or false", 2)
+        layout = layout_setting(scn.settings)
         domain = int(os.environ["ARM_ROS_DOMAIN_ID"]) if os.environ.get("ARM_ROS_DOMAIN_ID") else None
-        result = launch(nodes, out, run_info, progress=None if args.watch else bar, compose=compose, domain=domain,
+        result = launch(nodes, out, run_info, progress=None if args.watch else bar, layout=layout, domain=domain,
                         on_domain=start_watch if args.watch else None)
     except LaunchError as err:
         bar.close()
@@ -108,12 +122,13 @@ def cmd_run(args) -> int:
     finally:
         for w in watchers:
             w.stop()
-    bar.close()
+    bar.close(completed=result.exit_code == 0)
     print(f"stack: {result.message} (exit {result.exit_code}, ROS_DOMAIN_ID={result.domain}, "
           f"{result.wall_s:.1f} s)", file=sys.stderr)
     if not (out / "metadata.yaml").exists():
         print(f"error: no recording was written; node logs in {out.parent}", file=sys.stderr)
         return result.exit_code or 1
+    print(f"analysing the recording {out}...", file=sys.stderr, flush=True)
     rep, module = analyse_and_write(out, plots=not args.no_plots, system_name=scn.system)
     print(module.markdown(rep))
     print(f"recording and report: {out}", file=sys.stderr)
@@ -121,38 +136,31 @@ def cmd_run(args) -> int:
 
 
 def cmd_analyze(args) -> int:
+    from arm_recording.recording_path import recording_files
     path = Path(args.path)
-    if not path.exists():
-        print(f"error: {path} does not exist", file=sys.stderr)
-        return 2
+    recording_files(path)
+    # Never over what `arm run` wrote: a folder of this analysis's own, inside the run (or --out).
+    out = Path(args.out) if args.out else report_writer.default_out(path) / f"analysis_{time.strftime('%Y%m%d-%H%M%S')}"
+    if out.exists():
+        raise ArmError(f"{out} exists already: choose another --out")
+    print(f"analysing {path}...", file=sys.stderr, flush=True)
     rep, module = analyse_and_write(path, tuple(args.window) if args.window else None,
-                                    plots=not args.no_plots, system_name=args.system)
-    if args.json:
-        print(json.dumps(rep, indent=2, default=float))
-    else:
-        print(module.markdown(rep))
+                                    plots=not args.no_plots, system_name=args.system, out=out)
+    print(report_writer.dumps(rep) if args.json else module.markdown(rep))
+    print(f"report written to {out}", file=sys.stderr)
     return 0
 
 
 def cmd_sweep(args) -> int:
-    from arm_bringup.sweep import run_sweep
-    try:
-        sets = scenarios.parse_sets(args.set or [])
-        out = Path(args.out) if args.out else bags_dir() / f"{args.name}_{time.strftime('%Y%m%d-%H%M%S')}"
-        summary, failures = run_sweep(args.name, out, args.jobs, sets, plots=not args.no_plots,
-                                      progress=lambda line: print(line, file=sys.stderr))
-    except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    print(summary.read_text())
-    print(f"sweep written to {out}", file=sys.stderr)
-    return 1 if failures else 0
+    from arm_bringup.sweep import cmd_sweep as sweep_command   # the runs go to Dask (arm_bringup/sweep.py)
+    return sweep_command(args)
 
 
 def cmd_reindex(args) -> int:
     from arm_recording.reindex import reindex
-    reason = reindex(Path(args.path))
-    print(f"{args.path}: " + (f"reindexed (was truncated: {reason})" if reason else "complete, nothing to do"))
+    reason, complete = reindex(Path(args.path))
+    print(f"{args.path}: " + (f"reindexed into {complete} (was truncated: {reason})" if complete
+                              else "complete, nothing to do"))
     return 0
 
 
@@ -179,23 +187,25 @@ def parser() -> argparse.ArgumentParser:
     w.set_defaults(func=lambda a: __import__("arm_bringup.watch", fromlist=["watch_domain"]).watch_domain(a.domain))
     a = sub.add_parser("analyze", help="analyse a recording (bag directory or .mcap)")
     a.add_argument("path")
-    a.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"))
+    a.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"),
+                   help="the analysis window in simulated seconds [s] (default: the scenario's)")
     a.add_argument("--json", action="store_true")
     a.add_argument("--no-plots", action="store_true")
+    a.add_argument("--out", help="folder for this analysis's report and plots (default: <bag>/analysis_<time>/)")
     a.add_argument("--system", choices=system.names(), help="when the recording does not say")
     a.set_defaults(func=cmd_analyze)
-    sw = sub.add_parser("sweep", help="run a set of scenarios in parallel and write one comparison")
-    sw.add_argument("name")
-    sw.add_argument("--jobs", type=int, help="runs at a time (default: the number of cores)")
-    sw.add_argument("--set", action="append", metavar="KEY=VALUE", help="passed to every run")
-    sw.add_argument("--out", help="directory for the runs and the summary")
-    sw.add_argument("--no-plots", action="store_true")
+    from arm_bringup.sweep import add_arguments as sweep_arguments
+    sw = sub.add_parser("sweep", help="run a study's runs on Dask (resumable) and write one comparison")
+    sweep_arguments(sw)
     sw.set_defaults(func=cmd_sweep)
     ri = sub.add_parser("reindex", help="make a killed recording complete again (rosbags, ros2 bag)")
     ri.add_argument("path")
     ri.set_defaults(func=cmd_reindex)
-    li = sub.add_parser("list", help="list scenarios")
+    li = sub.add_parser("list", help="list the systems, their scenarios and settings, and the sweeps")
     li.set_defaults(func=cmd_list)
+    # Listed here for --help; `main` hands `arm bench ...` to arm_bringup.bench with its own options.
+    sub.add_parser("bench", help="steps/s of every layout against the middleware's ceiling, RSS, analysis cost "
+                                 "(arm bench --help)", add_help=False)
     return p
 
 
@@ -203,9 +213,9 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["bench"]:   # its own options (arm_bringup/bench.py)
         from arm_bringup.bench import main as bench_main
-        return bench_main(argv[1:])
+        return run_guarded("bench", lambda: bench_main(argv[1:]))
     args = parser().parse_args(argv)
-    return args.func(args)
+    return run_guarded(args.command, lambda: args.func(args))
 
 
 if __name__ == "__main__":

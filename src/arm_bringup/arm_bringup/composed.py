@@ -1,64 +1,129 @@
-"""`composed`: every node of a run as a separate rclpy node in ONE process, on one EventsExecutor.
+"""`composed`: a container process, several nodes of a run as separate rclpy nodes on one EventsExecutor.
 
-Same nodes, parameter files, topics and recording as the distributed launch; only the process boundary
-goes (messages still pass through the middleware). Each node is built by the `node_factory` of the
-console script `ros2 run <package> <executable>` would start (`arm_common.system.node_factory`).
+Same nodes, parameter files, topics and recording as a process per node; only the process boundary goes
+(messages still pass through the middleware). Each node is built by the `node_factory` of the console
+script `ros2 run <package> <executable>` would start (`arm_common.system.node_factory`).
 
     composed --manifest nodes.json     (written by the launcher: [{package, executable, name, params}])
+
+The container ends as the processes of its nodes would: with the sim's end when it holds the sim (then its
+other nodes stop, as the launcher stops theirs), else with the recorder's end, else when the launcher stops
+it (SIGINT/SIGTERM). A recorder that shares its process does not wait for the run's publishers to leave (its
+neighbours stay until it is done): it closes the bag once the sim has reported the end and the topics are
+quiet. A signal stops the container's other nodes, as it would stop their processes, and lets the recorder
+drain and close (exit 130 while the sim ran). A node that ended by itself (the sim) closes as its process would
+(its subscribers acknowledge what it sent); one stopped by a signal does not.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import signal
+import time
 import sys
 
 import rclpy
 import rclpy.experimental
 import rclpy.signals
+from rclpy.task import Future
 
-from arm_common.node_runtime import EXIT_BAD_PARAMETER, NodeStartError, spin_until_done
+from arm_common.node_runtime import EXIT_BAD_PARAMETER, SPIN_TIMEOUT_S, NodeStartError
 from arm_common.system import node_factory
+
+EXIT_INTERRUPTED = 130
+
+
+def build_node(entry: dict, alone: bool, **node_options):
+    """The node of one manifest entry, built as its own process would build it (`alone`: the only node of
+    its process; a recorder with neighbours must not wait for them to leave the graph)."""
+    options = {"cli_args": ["--ros-args", "-r", f"__node:={entry['name']}", "--params-file", entry["params"]],
+               **node_options}
+    if entry["executable"] == "recorder":
+        options.update(own_signals=False, composed=not alone)
+    return node_factory(entry["package"], entry["executable"])(**options)
+
+
+class Signals:
+    """SIGINT/SIGTERM seen by the container. The EventsExecutor hands control back to Python only once it is
+    idle, which a lockstep loop never is, so a signal also completes the future being spun on."""
+
+    def __init__(self):
+        self.seen: list[int] = []
+        self._waiting: Future | None = None
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._on_signal)
+
+    def _on_signal(self, signum, frame):
+        self.seen.append(signum)
+        if self._waiting is not None and not self._waiting.done():
+            self._waiting.set_result(None)
+
+    def __bool__(self) -> bool:
+        return bool(self.seen)
+
+    def spin_until(self, executor, done: Future) -> None:
+        """Spin until `done` completes or a signal comes."""
+        until = self._waiting = Future()
+        done.add_done_callback(lambda _: until.done() or until.set_result(None))
+        while rclpy.ok() and not until.done() and not self.seen:
+            executor.spin_until_future_complete(until, timeout_sec=SPIN_TIMEOUT_S)
+
+
+def _drain(executor, nodes: dict, signals: Signals) -> None:
+    """Spin until the recorder has closed the bag. On a signal its neighbours stop first, as their processes
+    would (a sim still stepping would keep the topics busy), and the recorder drains what it has."""
+    recorder = nodes["recorder"]
+    if not signals:
+        signals.spin_until(executor, recorder.finished)
+    if signals and not recorder.done:
+        for name in [n for n in nodes if n != "recorder"]:
+            node = nodes.pop(name)
+            if node.done:
+                node.close()
+            executor.remove_node(node)
+            node.destroy_node()
+        recorder.on_signal()
+    while rclpy.ok() and not recorder.done:
+        executor.spin_until_future_complete(recorder.finished, timeout_sec=SPIN_TIMEOUT_S)
 
 
 def run(manifest: list[dict]) -> int:
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     executor = rclpy.experimental.EventsExecutor()
     nodes = {}
-    stop = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda signum, frame: stop.append(signum))
+    signals = Signals()
     try:
         for entry in manifest:
-            factory = node_factory(entry["package"], entry["executable"])
-            options = {"cli_args": ["--ros-args", "-r", f"__node:={entry['name']}",
-                                    "--params-file", entry["params"]]}
-            if entry["executable"] == "recorder":
-                options.update(own_signals=False, composed=True)
-            node = factory(**options)
-            nodes[entry["name"]] = node
-            executor.add_node(node)
+            nodes[entry["name"]] = build_node(entry, alone=len(manifest) == 1)
+            executor.add_node(nodes[entry["name"]])
         for node in nodes.values():
             node.on_built()
-        sim, recorder = nodes["sim"], nodes.get("recorder")
-        spin_until_done(executor, sim, interrupted=lambda: bool(stop))
-        code = sim.exit_code if not stop else 130
-        # The run is over: every node keeps spinning until the recorder has drained its queue and closed.
+        sim, recorder = nodes.get("sim"), nodes.get("recorder")
+        lead = sim or recorder
+        signals.spin_until(executor, lead.finished if lead is not None else Future())
+        code = (EXIT_INTERRUPTED if signals else sim.exit_code) if sim is not None else 0
         if recorder is not None:
-            if stop:
-                recorder.on_signal()
-            spin_until_done(executor, recorder)
+            _drain(executor, nodes, signals)
+            if sim is None:
+                code = recorder.exit_code
         return code
-    except NodeStartError as err:
+    except (NodeStartError, LookupError) as err:   # LookupError: an executable without a node_factory
         print(f"error: {err}", file=sys.stderr)
         return EXIT_BAD_PARAMETER
     finally:
         for node in nodes.values():
-            node.close()
+            # As in a process of its own; the recorder always closes its bag.
+            t = time.time()
+            if node.done or node is nodes.get("recorder"):
+                node.close()
+            t1 = time.time()
             executor.remove_node(node)
             node.destroy_node()
+            print(f"DBG {node.get_name() if False else ''} close {t1-t:.3f} destroy {time.time()-t1:.3f}", file=sys.stderr, flush=True)
+        t = time.time()
         executor.shutdown()
         rclpy.try_shutdown()
+        print(f"DBG shutdown {time.time()-t:.3f} at {time.time():.3f}", file=sys.stderr, flush=True)
 
 
 def main(argv=None):

@@ -1,11 +1,14 @@
-"""The project's launcher: every node of a run as its own OS process, the way `ros2 run` starts it.
+"""The project's launcher: the nodes of a run as OS processes, the way `ros2 run` starts them.
 
 Each run gets a free ROS_DOMAIN_ID (1–100: a lock file for our own runs plus a check that no DDS
 participant holds the domain's port) and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST. Each node gets a ROS 2
-parameter file, its own process group and a log file under `<bag>/logs/`. The recorder starts first and
-the simulator last; when the simulator ends, the other nodes get SIGINT, the recorder closes the bag once
-their publishers are gone (or, when a node was killed, once every node has exited and its queue is
-drained). SIGINT/SIGTERM to the launcher stop every node; a node that fails is named.
+parameter file. The `layout` (arm_bringup.layout) says which nodes share a process: a node alone runs its
+own executable, several run in a `composed` container (arm_bringup.composed) that reads a manifest of them.
+Each process has its own process group and a log file under `<bag>/logs/`, and is in pids.json and
+resources.json. The recorder's process starts first and the simulator's last; when the simulator's process
+ends, the other processes get SIGINT, and the recorder closes the bag once their publishers are gone (or,
+when one was killed, once every other process has exited and its queue is drained). SIGINT/SIGTERM to the
+launcher stop every process; a node or container that fails is named.
 """
 from __future__ import annotations
 
@@ -23,6 +26,7 @@ from pathlib import Path
 
 import yaml
 
+from arm_bringup import layout as process_layout
 from arm_common.system import NodeSpec
 
 DOMAIN_RANGE = range(1, 101)
@@ -111,7 +115,9 @@ def process_cpu_s(pid: int) -> float:
 
 @dataclass
 class Proc:
-    spec: NodeSpec
+    """One OS process of a run: a node's executable, or a `composed` container of several nodes."""
+    name: str
+    nodes: tuple
     popen: subprocess.Popen
     log: Path
     peak_rss_kb: int = 0
@@ -129,8 +135,11 @@ class Proc:
             pass
 
     @property
-    def name(self):
-        return self.spec.name
+    def label(self) -> str:
+        """How messages name it: the node, or the container and its nodes."""
+        if len(self.nodes) == 1:
+            return f"node '{self.name}'"
+        return f"container '{self.name}' (nodes {', '.join(self.nodes)})"
 
     def signal(self, sig):
         if self.popen.poll() is None:
@@ -146,6 +155,19 @@ class Proc:
         except subprocess.TimeoutExpired:
             self.signal(signal.SIGKILL)
             return self.popen.wait()
+
+    @staticmethod
+    def stop_all(procs: list["Proc"], timeout: float = STOP_TIMEOUT_S) -> None:
+        """SIGINT every one at once, then SIGKILL those still running after `timeout`."""
+        for p in procs:
+            p.signal(signal.SIGINT)
+        deadline = time.monotonic() + timeout
+        for p in procs:
+            try:
+                p.popen.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                p.signal(signal.SIGKILL)
+                p.popen.wait()
 
     def tail(self, n: int = 15) -> str:
         try:
@@ -172,27 +194,48 @@ def node_environment(domain: int) -> dict:
     return env
 
 
+def layout_setting(settings: dict) -> str:
+    """The run's `layout` (or its alias `compose`) from its settings; LaunchError (exit 2) when invalid."""
+    try:
+        return process_layout.layout_setting(settings)
+    except process_layout.LayoutError as err:
+        raise LaunchError(str(err), EXIT_BAD_PARAMETER) from err
+
+
+def recorder_spec(bag_dir: Path, run_info_file: Path) -> NodeSpec:
+    """The recorder of a run: a node like the others, started first."""
+    return NodeSpec("arm_recording", "recorder", "recorder", {"bag": str(bag_dir), "run_info": str(run_info_file)})
+
+
+def manifest_entry(spec: NodeSpec, params_file: Path) -> dict:
+    """One node of a container's manifest (arm_bringup.composed)."""
+    return {"package": spec.package, "executable": spec.executable, "name": spec.name, "params": str(params_file)}
+
+
 def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
-           domain: int | None = None, compose: bool = False, on_domain=None) -> LaunchResult:
+           domain: int | None = None, layout: str = "distributed", on_domain=None) -> LaunchResult:
     """Run the stack to completion. `progress(sim_log)` is called while the simulator runs.
 
-    compose=True: the same nodes, parameter files and recording, in one `composed` process.
-    on_domain(domain): called once the run's ROS_DOMAIN_ID is chosen, before any node starts.
+    layout: which nodes share a process (arm_bringup.layout; checked before anything starts): a process
+    per node, or containers (`composed` processes) of several nodes, with the same parameter files, topics and
+    recording. on_domain(domain): called once the run's ROS_DOMAIN_ID is chosen, before any node starts.
     """
     bag_dir = Path(bag_dir)
     if bag_dir.exists():
         raise LaunchError(f"{bag_dir} exists already; choose another --out")
     work = bag_dir.parent / f".{bag_dir.name}.run"
+    order = [recorder_spec(bag_dir, work / "run_info.json")] + nodes
+    try:
+        groups = process_layout.plan(layout, [(n.name, n.package) for n in order])
+    except process_layout.LayoutError as err:
+        raise LaunchError(str(err), EXIT_BAD_PARAMETER) from err
     (work / "params").mkdir(parents=True, exist_ok=True)
     (work / "logs").mkdir(exist_ok=True)
     lease = DomainLease(domain, exact=domain is not None)
     if on_domain is not None:
         on_domain(lease.domain)
-    run_info = {**run_info, "ros_domain_id": lease.domain}
+    run_info = {**run_info, "ros_domain_id": lease.domain, "layout": layout}
     (work / "run_info.json").write_text(json.dumps(run_info, indent=2, default=str))
-    recorder = NodeSpec("arm_recording", "recorder", "recorder",
-                        {"bag": str(bag_dir), "run_info": str(work / "run_info.json")})
-    order = [recorder] + nodes
     env = node_environment(lease.domain)
     procs: list[Proc] = []
     interrupted = []
@@ -201,38 +244,42 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
         interrupted.append(signum)
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     t0 = time.monotonic()
-    def start(spec: NodeSpec, cmd: list[str]):
-        log = work / "logs" / f"{spec.name}.log"
+
+    def start(name: str, group: tuple, cmd: list[str]) -> None:
+        log = work / "logs" / f"{name}.log"
         with open(log, "wb") as out:
             popen = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env,
                                      start_new_session=True, stdin=subprocess.DEVNULL)
-        procs.append(Proc(spec, popen, log))
+        procs.append(Proc(name, group, popen, log))
 
     try:
-        manifest = []
+        specs = {spec.name: spec for spec in order}
+        params = {}
         for spec in order:
-            params_file = work / "params" / f"{spec.name}.yaml"
-            write_params_file(params_file, spec.name, spec.params)
-            manifest.append({"package": spec.package, "executable": spec.executable, "name": spec.name,
-                             "params": str(params_file)})
-            if not compose:
-                exe = find_executable(spec.package, spec.executable)
-                start(spec, [str(exe), "--ros-args", "-r", f"__node:={spec.name}", "--params-file", str(params_file)])
-        if compose:
-            (work / "composed.json").write_text(json.dumps(manifest, indent=2))
-            start(NodeSpec("arm_bringup", "composed", "composed", {}),
-                  [str(find_executable("arm_bringup", "composed")), "--manifest", str(work / "composed.json")])
-            (work / "pids.json").write_text(json.dumps({"composed": procs[0].popen.pid}))
-            code, message = _supervise(procs, procs[0], interrupted, progress)
-            return _result(procs, code, message, lease.domain, t0, work)
+            params[spec.name] = work / "params" / f"{spec.name}.yaml"
+            write_params_file(params[spec.name], spec.name, spec.params)
+        for group in groups:
+            name = process_layout.process_name(group, list(specs))
+            if len(group) == 1:
+                spec = specs[name]
+                cmd = [str(find_executable(spec.package, spec.executable)), "--ros-args", "-r",
+                       f"__node:={spec.name}", "--params-file", str(params[name])]
+            else:
+                for n in group:   # as a lone node would be looked up: a missing one stops the launch here
+                    find_executable(specs[n].package, specs[n].executable)
+                manifest = work / "manifests" / f"{name}.json"
+                manifest.parent.mkdir(exist_ok=True)
+                manifest.write_text(json.dumps([manifest_entry(specs[n], params[n]) for n in group], indent=2))
+                cmd = [str(find_executable("arm_bringup", "composed")), "--manifest", str(manifest)]
+            start(name, group, cmd)
         (work / "pids.json").write_text(json.dumps({p.name: p.popen.pid for p in procs}))
-        sim = procs[-1]
-        code, message = _supervise(procs, sim, interrupted, progress)
+        sim = next(p for p in procs if order[-1].name in p.nodes)
+        rec = next(p for p in procs if order[0].name in p.nodes)
+        code, message = _supervise(procs, sim, rec, interrupted, progress)
         sim_ended = sim.popen.poll() is not None
-        rec, nodes = procs[0], procs[1:]
-        for p in nodes:
-            p.stop()          # the sim too, when it did not end by itself
-        if not sim_ended or any(p.popen.returncode < 0 for p in nodes):
+        others = [p for p in procs if p is not rec]
+        Proc.stop_all(others)     # the sim too, when it did not end by itself
+        if not sim_ended or any(p.popen.returncode < 0 for p in others):
             # The recorder waits for the sim's end of run and for the run's nodes to leave the DDS graph, where
             # a killed one stays until its lease expires (about 20 s). Every node has exited: only drain.
             rec.signal(signal.SIGINT)
@@ -240,16 +287,19 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
             rec.popen.wait(RECORDER_TIMEOUT_S if not interrupted else STOP_TIMEOUT_S)
         except subprocess.TimeoutExpired:
             rec.stop()
-        if rec.popen.returncode not in (0, EXIT_INTERRUPTED):
-            # A killed recorder leaves no MCAP summary: make the bag complete again (kept: the original).
-            from arm_recording.reindex import reindex
-            lost = reindex(bag_dir) if (bag_dir / f"{bag_dir.name}_0.mcap").exists() else "no recording"
+        # A killed recorder leaves no MCAP summary: make the bag complete again (kept: the original). Whether it
+        # did is the file's to say: a recorder that shares the sim's process exits with the sim's code.
+        from arm_recording.reindex import reindex
+        mcap = bag_dir / f"{bag_dir.name}_0.mcap"
+        lost, reindexed = reindex(bag_dir) if mcap.exists() else ("no recording", None)
+        rc = rec.popen.returncode
+        if reindexed is not None or rc < 0 or (len(rec.nodes) == 1 and rc not in (0, EXIT_INTERRUPTED)):
             code = code or 1
-            message += f"\nrecorder failed (exit {rec.popen.returncode}); bag reindexed: {lost}"
+            who = "recorder" if rec.name == "recorder" else f"recorder (in {rec.label})"
+            message += f"\n{who} failed (exit {rc})" + (f"; bag reindexed: {lost}" if lost else "")
         return _result(procs, code, message, lease.domain, t0, work)
     finally:
-        for p in procs:
-            p.stop(2.0)
+        Proc.stop_all(procs, 2.0)
         for s, h in old.items():
             signal.signal(s, h)
         lease.release()
@@ -266,31 +316,37 @@ def _result(procs: list[Proc], code: int, message: str, domain: int, t0: float, 
     return result
 
 
-def _supervise(procs: list[Proc], sim: Proc, interrupted: list, progress) -> tuple[int, str]:
-    """Wait for the simulator. A node that rejects its parameters stops the launch; a node that dies
-    mid-run is named, and the run is left to end by itself (the driver's watchdog and the simulator do that)
-    for up to DEAD_NODE_GRACE_S before the launcher stops it."""
+def _supervise(procs: list[Proc], sim: Proc, rec: Proc, interrupted: list, progress) -> tuple[int, str]:
+    """Wait for the simulator's process. A process that rejects its parameters stops the launch; one that
+    dies mid-run is named, and the run is left to end by itself (the driver's watchdog and the simulator do
+    that) for up to DEAD_NODE_GRACE_S before the launcher stops it."""
     dead: dict[str, tuple[int, float]] = {}
     while True:
         if interrupted:
-            for p in reversed(procs[1:]):
-                p.signal(signal.SIGINT)
-            procs[0].signal(signal.SIGINT)
+            for p in reversed(procs):
+                if p is not rec:
+                    p.signal(signal.SIGINT)
+            rec.signal(signal.SIGINT)
             return EXIT_INTERRUPTED, f"interrupted by signal {interrupted[0]}"
         for p in procs:
             rc = p.popen.poll()
             if rc is None or p is sim:
                 continue
             if rc == EXIT_BAD_PARAMETER:
-                return EXIT_BAD_PARAMETER, f"node '{p.name}' rejected its parameters:\n{p.tail(5)}"
-            if sim.popen.poll() is None and p.name not in dead:
-                dead[p.name] = (rc, time.monotonic())
-        died = "".join(f"\nnode '{n}' exited with code {rc} before the run ended" for n, (rc, _) in dead.items())
+                return EXIT_BAD_PARAMETER, f"{p.label} rejected its parameters:\n{p.tail(5)}"
+            if p is rec and rc == 0:
+                continue      # a recorder beside other nodes closes the bag once the sim has reported the end
+            if sim.popen.poll() is None and p.label not in dead:
+                dead[p.label] = (rc, time.monotonic())
+        died = "".join(f"\n{n} exited with code {rc} before the run ended" for n, (rc, _) in dead.items())
         rc = sim.popen.poll()
         if rc is not None:
             if rc == 0 and not dead:
                 return 0, "run complete"
-            return rc or 1, f"sim exited with code {rc}:\n{sim.tail(3)}{died}"
+            if rc == EXIT_BAD_PARAMETER:
+                return rc, f"{sim.label} rejected its parameters:\n{sim.tail(5)}"
+            who = "sim" if len(sim.nodes) == 1 else f"sim (in {sim.label})"
+            return rc or 1, f"{who} exited with code {rc}:\n{sim.tail(3)}{died}"
         if dead and time.monotonic() - min(t for _, t in dead.values()) > DEAD_NODE_GRACE_S:
             return 1, f"the run did not end by itself{died}"
         for p in procs:

@@ -28,6 +28,7 @@ class LiveState:
         self.references: OrderedDict[int, dict] = OrderedDict()
         self.driver: dict[str, str] = {}
         self.sim_message = ""
+        self.ended = False     # the sim's final status (it carries an exit code) has arrived
         self.started = time.monotonic()
         self.rate_mark = (time.monotonic(), 0)
         self.rate = 0.0
@@ -53,10 +54,11 @@ class LiveState:
             self.driver = values
         elif name == "sim":
             self.sim_message = message
+            self.ended = self.ended or "exit_code" in values
 
     def render(self) -> str:
         lines = [f"arm watch  t = {self.t:9.3f} s   {self.rate:7.0f} steps/s   states seen {self.steps}",
-                 "", f"{'joint':10s} {'position':>14s} {'error (x - ref)':>16s} {'effort [N·m]':>14s}"]
+                 "", f"{'joint':10s} {'position':>14s} {'error (x - ref)':>16s} {'effort':>14s}"]
         for i, n in enumerate(self.names):
             err = self.errors.get(n)
             eff = self.effort[i] if i < len(self.effort) else float("nan")
@@ -67,6 +69,8 @@ class LiveState:
                       f"{d.get('malformed', 0)}"]
         if self.sim_message:
             lines.append(f"sim: {self.sim_message}")
+        lines.append("position and error [rad or m]; effort: the joint's torque [N·m] or force [N] "
+                     "(/joint_states effort)")
         return "\n".join(lines)
 
 
@@ -130,11 +134,13 @@ class Watcher:
 
 
 def watch_domain(domain: int) -> int:
-    """`arm watch --domain N`: until Ctrl-C."""
+    """`arm watch --domain N`: until the run it watches ends (the sim's final status), or Ctrl-C."""
     w = Watcher(domain).start()
     try:
-        while True:
-            time.sleep(0.5)
+        while not w.state.ended:
+            time.sleep(0.2)
     except KeyboardInterrupt:
-        w.stop()
+        pass
+    w.stop()
+    print("the run ended" if w.state.ended else "stopped (the run goes on)", file=sys.stderr)
     return 0

@@ -1,4 +1,4 @@
-# flex2, section 3.1 of seed 000: both links to fixed points (x̃1 = x̃5 = π/3, x̃3 = x̃7 = π/2), 20 s.
+# flex2, section 3.1 of the dissertation (docs/sources.md): both links to fixed points (x̃1 = x̃5 = π/3, x̃3 = x̃7 = π/2), 20 s.
 name: flex2-point
 system: flex2
 description: "flex2 point-to-point positioning (Table 3), published model, policy mode, Ts = 1 ms"

@@ -1,4 +1,4 @@
-# flex2, sections 3.2-3.5 of seed 000: link 1 fixed, link 2 spinning (x̃3 = x̃7 = sin t + t), 20 s.
+# flex2, sections 3.2-3.5 of the dissertation (docs/sources.md): link 1 fixed, link 2 spinning (x̃3 = x̃7 = sin t + t), 20 s.
 name: flex2-rotating
 system: flex2
 description: "flex2 non-ideal excitation: link 2 rotating (Tables 4-7), set m2 and L2"

@@ -1,4 +1,4 @@
-# rpp, section 4 of seed 003: a step of 10 on every joint at t = 0, each joint under its own controller.
+# rpp, section 4 of the paper (docs/sources.md): a step of 10 on every joint at t = 0, each joint under its own controller.
 # duration 15 s: every response the model settles in finite time is in (the slowest, LQR joint 2, at 9.4 s);
 # LQR joint 1 (slowest closed-loop pole -3.5e-5 1/s, tau = 28 600 s) would need ~1e5 s: docs/rpp.md.
 name: rpp-step

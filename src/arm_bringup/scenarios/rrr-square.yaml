@@ -1,4 +1,4 @@
-# rrr, seed 002: the 3-DOF planar arm draws the 0.5 m square in 2 s; a Table 4 case resolves the redundancy.
+# rrr (docs/sources.md): the 3-DOF planar arm draws the 0.5 m square in 2 s; a Table 4 case resolves the redundancy.
 name: rrr-square
 system: rrr
 description: "rrr square path, one case of Table 4 (1a-1h, 2a-2h, 3, 4, 5a-5c); computed torque + PD, zoh, 1 ms"

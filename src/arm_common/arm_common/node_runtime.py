@@ -2,7 +2,7 @@
 
 rclpy 7.1.6's EventsExecutor is twice as fast as the SingleThreadedExecutor here, but its `spin()` and
 `spin_once()` without a timeout never run a callback and leave the process deaf to SIGINT/SIGTERM
-(ROS_NOTES.md), and its `spin()` takes no timeout. Every node therefore spins with
+(measured on this stack), and its `spin()` takes no timeout. Every node therefore spins with
 `spin_until_future_complete(node.finished, timeout_sec=...)` (`spin_until_done`): it handles every event
 inside the executor until the node is done, returning only to let Python see signals; `spin_once` would
 return to Python after each event.

@@ -1,4 +1,4 @@
-"""A DC motor's armature fed by a four-quadrant chopper under a digital PI current loop (seed 000, eq 2.1).
+"""A DC motor's armature fed by a four-quadrant chopper under a digital PI current loop (flex2 source, eq 2.1).
 
     L_a di/dt = V − R_a i − k_b ω
 

@@ -181,12 +181,15 @@ def _records(path: Path) -> tuple[Iterator[Any], _Scan, Callable[[], str]]:
     return generate(), scan, lambda: late_error[0]
 
 
-def _read_file(path: Path, bag: Bag, topics: set[str] | None, raw_topics: set[str] = frozenset()) -> None:
-    """Decode one MCAP file into ``bag`` (``raw_topics``: keep the CDR bytes in ``bag.raw`` instead)."""
+def _read_file(path: Path, bag: Bag, topics: set[str] | None, raw_topics: set[str] = frozenset(),
+               raw_types: set[str] = frozenset()) -> None:
+    """Decode one MCAP file into ``bag`` (``raw_topics``, and topics of ``raw_types``: keep the CDR bytes in
+    ``bag.raw`` instead)."""
     factory = DecoderFactory()
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     decoders: dict[int, Callable[[bytes], Any] | None] = {}
+    raw_channels: set[int] = set()
     records, scan, late_error = _records(path)
     for record in records:
         if isinstance(record, Message):
@@ -194,7 +197,7 @@ def _read_file(path: Path, bag: Bag, topics: set[str] | None, raw_topics: set[st
             if channel is None:
                 _undecodable(bag, f"<channel {record.channel_id}>", "message before its channel")
                 continue
-            if channel.topic in raw_topics:
+            if record.channel_id in raw_channels:
                 bag.raw.setdefault(channel.topic, []).append((record.log_time, bytes(record.data)))
                 continue
             if topics is not None and channel.topic not in topics:
@@ -216,7 +219,11 @@ def _read_file(path: Path, bag: Bag, topics: set[str] | None, raw_topics: set[st
         elif isinstance(record, Channel):
             channels[record.id] = record
             schema = schemas.get(record.schema_id)
-            if topics is None or record.topic in topics:
+            if record.topic in raw_topics or (schema is not None and schema.name in raw_types):
+                raw_channels.add(record.id)
+                bag.topic_types.setdefault(record.topic, schema.name if schema else "")
+                bag.raw.setdefault(record.topic, [])
+            elif topics is None or record.topic in topics:
                 bag.topic_types.setdefault(record.topic, schema.name if schema else "")
                 bag.messages.setdefault(record.topic, [])
         elif isinstance(record, McapAttachment):
@@ -284,12 +291,13 @@ def bag_files(path: Path) -> tuple[list[Path], dict[str, Any] | None]:
 
 
 def read_bag(path: Path | str, topics: Iterable[str] | None = None,
-             raw_topics: Iterable[str] = ()) -> Bag:
+             raw_topics: Iterable[str] = (), raw_types: Iterable[str] = ()) -> Bag:
     """Read and decode a bag directory or a bare ``.mcap`` file.
 
-    ``topics`` limits decoding to those topics (all by default); ``raw_topics`` are not decoded but
-    kept as CDR bytes in ``Bag.raw`` (for :mod:`arm_recording.cdr_arrays`). Never raises for a truncated
-    file: check ``Bag.truncated``.
+    ``topics`` limits decoding to those topics (all by default); ``raw_topics``, and every topic whose type
+    is in ``raw_types`` (e.g. ``sensor_msgs/msg/JointState``), are not decoded but kept as CDR bytes in
+    ``Bag.raw`` (for :mod:`arm_recording.cdr_arrays`), with their types in ``Bag.topic_types``. Never
+    raises for a truncated file: check ``Bag.truncated``.
     """
     path = Path(path)
     if path.is_dir():
@@ -301,7 +309,7 @@ def read_bag(path: Path | str, topics: Iterable[str] | None = None,
     bag = Bag(path=path, files=files, bag_metadata=info)
     wanted = set(topics) if topics is not None else None
     for file in files:
-        _read_file(file, bag, wanted, set(raw_topics))
+        _read_file(file, bag, wanted, set(raw_topics), set(raw_types))
     for items in list(bag.messages.values()) + list(bag.raw.values()):
         items.sort(key=lambda item: item[0])  # stable: file order among equal log times
     return bag

@@ -2,7 +2,9 @@
 
 A 20 s run holds ~40 000 of these messages; decoding each into Python objects takes seconds. Their layout
 repeats (same joint names, same array lengths), so the first message gives the byte offsets of every field
-and the whole series is read as one numpy array. Messages whose layout differs are parsed one by one.
+and the whole series is read as one numpy array. Messages whose layout differs are parsed one by one; one
+whose names differ (a command the driver's watchdog flagged carries extra labelled entries) adds its new
+names as columns, NaN in the rows of the messages that lack them.
 
 The CDR layouts are `arm_common.cdr`'s, the ones the nodes write.
 """
@@ -19,18 +21,32 @@ def first_of_each_stamp(stamps: np.ndarray) -> np.ndarray:
     return np.unique(stamps, return_index=True)[1]
 
 
-def series(raws: list[bytes], layout_of) -> tuple[np.ndarray, list[str], list[np.ndarray]]:
-    """(stamps_ns, names, [one (n, count) array per double sequence]) of messages with a shared layout.
+def clock_stamps(raws: list[bytes]) -> np.ndarray:
+    """The stamps [ns] of rosgraph_msgs/Clock messages (or of any message that starts with a Header)."""
+    return np.array([stamp_of(r) for r in raws], dtype=np.int64)
 
-    Messages whose layout differs from the first are parsed on their own; a name order that differs is an
-    error (the stack never changes it within a topic).
+
+def _check_counts(i: int, layout, width: int) -> None:
+    for _, n in layout.arrays:
+        if n not in (0, width):
+            raise ValueError(f"message {i}: an array of {n} values for {width} names")
+
+
+def series(raws: list[bytes], layout_of) -> tuple[np.ndarray, list[str], list[np.ndarray]]:
+    """(stamps_ns, names, [one (n, len(names)) array per double sequence]) of one topic's messages.
+
+    Column c of every array belongs to names[c]: the first message's names, then the names other messages
+    add, in the order they appear. An empty sequence, or a name a message lacks, is NaN.
     """
     if not raws:
         return np.zeros(0, dtype=np.int64), [], []
     first = layout_of(raws[0])
-    same = [len(r) == first.length for r in raws]
-    out = [np.full((len(raws), n), np.nan) for _, n in first.arrays]
+    names = list(first.names)
+    width = len(names)
+    _check_counts(0, first, width)
+    same = np.array([len(r) == first.length for r in raws])
     stamps = np.empty(len(raws), dtype=np.int64)
+    fast: list[tuple[int, np.ndarray]] = []    # (array index, values of the rows in `idx`)
     idx = np.flatnonzero(same)
     if len(idx):
         block = np.frombuffer(b"".join(raws[i] for i in idx), dtype=np.uint8).reshape(len(idx), first.length)
@@ -39,21 +55,30 @@ def series(raws: list[bytes], layout_of) -> tuple[np.ndarray, list[str], list[np
         for a, b in first.structure():
             structural[a:b] = True
         alike = np.all(block[:, structural] == block[0, structural], axis=1)
-        for i in idx[~alike]:
-            same[i] = False
+        same[idx[~alike]] = False
         idx, block = idx[alike], block[alike]
         sec = block[:, first.stamp_offset:first.stamp_offset + 4].copy().view("<i4")[:, 0].astype(np.int64)
         nsec = block[:, first.stamp_offset + 4:first.stamp_offset + 8].copy().view("<u4")[:, 0].astype(np.int64)
         stamps[idx] = sec * 1_000_000_000 + nsec
-        for k, (offset, n) in enumerate(first.arrays):
-            if n:
-                out[k][idx] = block[:, offset:offset + 8 * n].copy().view("<f8")
-    for i in np.flatnonzero(~np.asarray(same)):
+        fast = [(k, block[:, offset:offset + 8 * n].copy().view("<f8"))
+                for k, (offset, n) in enumerate(first.arrays) if n]
+    slow = []
+    column = {n: c for c, n in enumerate(names)}
+    for i in np.flatnonzero(~same):
         lay = layout_of(raws[i])
-        if lay.names != first.names:
-            raise ValueError(f"message {i} changes the joint names: {lay.names} vs {first.names}")
+        _check_counts(int(i), lay, len(lay.names))
+        for n in lay.names:
+            if n not in column:
+                column[n] = len(names)
+                names.append(n)
+        slow.append((i, lay))
+    out = [np.full((len(raws), len(names)), np.nan) for _ in first.arrays]
+    for k, values in fast:
+        out[k][idx, :width] = values
+    for i, lay in slow:
         stamps[i] = stamp_of(raws[i])
+        cols = [column[n] for n in lay.names]
         for k, (offset, n) in enumerate(lay.arrays):
             if n:
-                out[k][i] = np.frombuffer(raws[i], dtype="<f8", count=n, offset=offset)
-    return stamps, list(first.names), out
+                out[k][i, cols] = np.frombuffer(raws[i], dtype="<f8", count=n, offset=offset)
+    return stamps, names, out

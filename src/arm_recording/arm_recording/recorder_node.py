@@ -5,55 +5,38 @@ as many writers as the run's nodes declare, so that the simulator's step 0 waits
 The raw CDR bytes go to disk as received (no re-serialisation: rclpy pads some messages). The run's
 scenario and resolved parameters (the file `run_info` names) are stored as an MCAP metadata record.
 The recording ends when the simulator has reported the end of the run and every node of the run has left
-the graph (then the queue is drained), or on SIGINT/SIGTERM; either way the file is closed with
-its summary and `metadata.yaml`. Small chunks keep a SIGKILLed recording readable up to its last chunk.
+the graph (then the queue is drained), or on SIGINT/SIGTERM (`arm_recording.end_of_run`); either way the file
+is closed with its summary and `metadata.yaml`. Small chunks keep a SIGKILLed recording readable up to its
+last chunk.
 """
 from __future__ import annotations
 
+import importlib
 import json
 import signal
 import time
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from std_msgs.msg import String
-from trajectory_msgs.msg import JointTrajectory
 from rclpy.qos import HistoryPolicy, QoSProfile
 
-from arm_recording.bag_writer import BagWriter, qos_profiles_yaml
-from arm_common.node_runtime import RUN_QOS, RUN_QOS_DEPTH, LockstepNode, declare_parameters, main_for
-from arm_common.parameters import Param
+from arm_common.node_runtime import RUN_QOS, RUN_QOS_DEPTH, LockstepNode, NodeStartError, declare_parameters, main_for
 from arm_common.readiness import unmatched
+from arm_recording.bag_writer import BagWriter, qos_profiles_yaml
+from arm_recording.end_of_run import EndOfRun
+from arm_recording.parameters import RECORDER_PARAMETERS, RUN_TOPICS
 
-RUN_TOPICS = {
-    "/clock": Clock,
-    "/joint_states": JointState,
-    "/arm/reference": JointTrajectory,
-    "/arm/current/feedback": JointState,
-    "/arm/current/feedforward": JointState,
-    "/arm/motor_current": JointState,
-    "/arm/motor_command": JointState,
-    "/arm/drive": JointState,
-    "/arm/loop_timing": JointState,
-    "/arm/controller_design": String,
-    "/diagnostics": DiagnosticArray,
-}
 OFFERED_QOS = qos_profiles_yaml(reliability="reliable", durability="transient_local", history="keep_last",
                                 depth=RUN_QOS_DEPTH)
 # Keep every sample until it is written: a recorder that falls behind must slow the writers, not drop data.
 RECORD_QOS = QoSProfile(reliability=RUN_QOS.reliability, durability=RUN_QOS.durability,
                         history=HistoryPolicy.KEEP_ALL)
-DRAIN_QUIET_S = 0.3
 
-RECORDER_PARAMETERS = (
-    Param("bag", "str", "", "bag directory to create (its name is the run's name)"),
-    Param("topics", "str", ",".join(RUN_TOPICS), "comma-separated topics to record"),
-    Param("run_info", "str", "", "JSON file with the run's scenario and resolved parameters"),
-    Param("chunk_size", "int", 64 * 1024, "MCAP chunk size: a killed run loses at most one chunk", "bytes",
-          min=1024, max=64 * 1024 * 1024),
-)
+
+def message_class(type_name: str):
+    """The rclpy class of ``pkg/msg/Name``."""
+    package, _, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.msg"), name)
 
 
 class RecorderNode(LockstepNode):
@@ -61,7 +44,6 @@ class RecorderNode(LockstepNode):
         super().__init__("recorder", **node_options)
         c = self.cfg = declare_parameters(self, RECORDER_PARAMETERS)
         if not c["bag"]:
-            from arm_common.node_runtime import NodeStartError
             raise NodeStartError("recorder: parameter 'bag' = '' is invalid: allowed a bag directory path")
         self.writer = BagWriter(Path(c["bag"]), storage_chunk_size=c["chunk_size"])
         self.run_nodes: set[str] = set()
@@ -72,22 +54,16 @@ class RecorderNode(LockstepNode):
         self.topics = [t for t in c["topics"].split(",") if t]
         self.readers = {}
         for topic in self.topics:
-            msg_type = RUN_TOPICS[topic]
-            type_name = f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"
-            self.writer.add_topic(topic, type_name, OFFERED_QOS)
-            self.readers[topic] = self.create_subscription(msg_type, topic, self._writer_for(topic), RECORD_QOS,
-                                                           raw=True)
+            self.writer.add_topic(topic, RUN_TOPICS[topic], OFFERED_QOS)
+            self.readers[topic] = self.create_subscription(message_class(RUN_TOPICS[topic]), topic,
+                                                           self._writer_for(topic), RECORD_QOS, raw=True)
         self.announced: dict[str, set[str]] = {}
         self.subscribe_ready(self.on_announced)
         self.ready_pending: float | None = None   # since when it waits to announce itself
         self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, RUN_QOS)
-        self.run_ended = False
-        self.stop_requested = False
-        self.last_message = time.monotonic()
-        self.create_timer(0.05, self.on_poll)
-        self.interrupted = False
         # Composed in one process with the publishers: they stay until the recorder is done.
-        self.wait_for_publishers = not composed
+        self.end = EndOfRun(self.run_nodes, wait_for_publishers=not composed, now=time.monotonic())
+        self.create_timer(0.05, self.on_poll)
         if own_signals:
             signal.signal(signal.SIGINT, self.on_signal)
             signal.signal(signal.SIGTERM, self.on_signal)
@@ -96,16 +72,19 @@ class RecorderNode(LockstepNode):
         def write(raw: bytes):
             now = time.time_ns()
             self.writer.write(topic, raw, now, now)
-            self.last_message = time.monotonic()
+            self.end.last_message = time.monotonic()
         return write
 
     def on_diagnostics(self, msg: DiagnosticArray):
-        if any(s.name == "sim" and any(v.key == "exit_code" for v in s.values) for s in msg.status):
-            self.run_ended = True
+        for status in msg.status:
+            self.end.on_status(status.name, [v.key for v in status.values])
 
     def on_signal(self, signum=None, frame=None):
-        self.interrupted = True
-        self.stop_requested = True
+        self.end.on_signal()
+
+    @property
+    def stop_requested(self) -> bool:
+        return self.end.stop_requested
 
     def on_built(self) -> None:
         self.ready_pending = time.monotonic()
@@ -127,16 +106,9 @@ class RecorderNode(LockstepNode):
     def on_poll(self):
         if self.ready_pending is not None:
             self.announce_when_matched()
-        if not self.wait_for_publishers:
-            publishers_left = False
-        elif self.run_nodes:       # the run's own nodes: another participant publishing must not hold us
-            publishers_left = bool(self.run_nodes & set(self.get_node_names()))
-        else:
-            publishers_left = any(self.count_publishers(t) > 0 for t in self.topics)
-        if (self.run_ended and not publishers_left) or self.stop_requested:
-            if time.monotonic() - self.last_message > DRAIN_QUIET_S:
-                self.done = True
-                self.exit_code = 130 if self.interrupted else 0
+        if self.end.may_close(time.monotonic(), self.get_node_names,
+                              lambda: any(self.count_publishers(t) > 0 for t in self.topics)):
+            self.exit_code, self.done = self.end.exit_code, True
 
     def close(self, ack_timeout_s: float = 0.0):
         self.writer.close()

@@ -2,9 +2,11 @@
 
 rosbags and `ros2 bag` need a complete MCAP; mcap_ros2's streaming reader and `arm analyze` read the
 truncated file as it is. Reindexing rewrites every message of the readable part (up to the last complete
-chunk) into a new, complete `<bag>_0.mcap` with a fresh metadata.yaml; the original is kept beside it as
-`<bag>_0.mcap.truncated`, and a metadata record `arm_reindex` says what was lost, so reports still say the
-recording was truncated.
+chunk) into a new, complete file, and a metadata record `arm_reindex` says what was lost, so reports still say
+the recording was truncated. The original bytes are never changed:
+- a bag directory (its `.mcap` is the one metadata.yaml lists, so a copied or renamed bag works): the new file
+  is `<dir>_0.mcap` with a fresh metadata.yaml, and the original is kept beside it as `<file>.truncated`;
+- a bare `.mcap` file: the new bag is the directory `<stem>_reindexed/` beside it.
 """
 from __future__ import annotations
 
@@ -13,24 +15,47 @@ from pathlib import Path
 
 from mcap.records import Channel, Message, Metadata, Schema
 
+from arm_common.errors import RecordingUnreadable
 from arm_recording.bag_reader import _records
+from arm_recording.recording_path import recording_files
 from arm_recording.bag_writer import BagWriter
 from arm_recording.message_definitions import MessageDefinition
 
 
-def reindex(bag_dir: Path) -> str:
-    """Rewrite a truncated bag in place; returns the truncation reason ('' when it was complete)."""
-    bag_dir = Path(bag_dir)
-    mcap = bag_dir / f"{bag_dir.name}_0.mcap"
+def reindex(path: Path) -> tuple[str, Path | None]:
+    """Make a truncated recording complete: (the truncation reason, the complete bag), or ('', None) when it
+    was complete already. RecordingUnreadable when there is no recording at `path`."""
+    path = Path(path)
+    mcap = recording_files(path)[0]
+    bag_dir = path if path.is_dir() else None
     records, scan, late_error = _records(mcap)
     if scan.complete:
         records.close()
-        return ""
-    original = mcap.with_name(mcap.name + ".truncated")
-    staging = bag_dir.parent / f".{bag_dir.name}.reindex"
+        return "", None
+    name = bag_dir.name if bag_dir is not None else f"{mcap.stem}_reindexed"
+    staging = mcap.parent / f".{name}.reindex"
     shutil.rmtree(staging, ignore_errors=True)
+    reason = _rewrite(records, scan, late_error, staging / name, mcap.name + ".truncated" if bag_dir else mcap.name)
+    if bag_dir is None:
+        target = mcap.parent / name
+        if target.exists():
+            shutil.rmtree(staging, ignore_errors=True)
+            raise RecordingUnreadable(f"{target} exists already: move it away to reindex {mcap} again")
+        shutil.move(str(staging / name), str(target))
+    else:
+        mcap.rename(mcap.with_name(mcap.name + ".truncated"))
+        new = staging / name / f"{name}_0.mcap"
+        new.rename(bag_dir / new.name)
+        shutil.move(str(staging / name / "metadata.yaml"), str(bag_dir / "metadata.yaml"))
+        target = bag_dir
+    shutil.rmtree(staging, ignore_errors=True)
+    return reason, target
+
+
+def _rewrite(records, scan, late_error, out_dir: Path, original_name: str) -> str:
+    """Every readable record into a new complete bag at out_dir; returns the truncation reason."""
     schemas, channels = {}, {}
-    with BagWriter(staging / bag_dir.name) as writer:
+    with BagWriter(out_dir) as writer:
         for record in records:
             if isinstance(record, Schema):
                 schemas[record.id] = record
@@ -46,9 +71,5 @@ def reindex(bag_dir: Path) -> str:
             elif isinstance(record, Metadata) and record.name != "rosbag2":
                 writer.add_metadata(record.name, dict(record.metadata))
         reason = late_error() or scan.reason
-        writer.add_metadata("arm_reindex", {"truncated": reason, "original": original.name})
-    mcap.rename(original)
-    (staging / bag_dir.name / mcap.name).rename(mcap)
-    shutil.move(str(staging / bag_dir.name / "metadata.yaml"), str(bag_dir / "metadata.yaml"))
-    shutil.rmtree(staging, ignore_errors=True)
+        writer.add_metadata("arm_reindex", {"truncated": reason, "original": original_name})
     return reason

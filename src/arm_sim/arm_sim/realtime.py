@@ -9,9 +9,14 @@ lost: never arrived by the end of the run.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from arm_common.motor_law import MotorLaw
 
 LATE_FRACTION = 0.2
+LOOP_TIMING_NAMES = ("latency_s", "tick_late_s", "period_s", "held")   # /arm/loop_timing, one per step
 
 
 def latency_class(latency_s: float, Ts: float) -> str:
@@ -61,3 +66,40 @@ class LoopTiming:
                        rt_latency_p99_s=f"{lat[min(len(lat) - 1, int(0.99 * len(lat)))]:.6g}",
                        rt_latency_max_s=f"{lat[-1]:.6g}")
         return out
+
+
+class RealtimeLoop:
+    """The command slot of the step being filled, the law the drive goes on executing, and the timing.
+
+    A tick without a new command in time holds the last applied law (zero current before any): a policy
+    law's reference moves on by its rate over the step, as a drive executing the old law would do.
+    """
+
+    def __init__(self, Ts: float, n_motors: int):
+        self.Ts, self.n_motors = Ts, n_motors
+        self.timing = LoopTiming(Ts)
+        self.next: tuple[MotorLaw, list[str]] | None = None   # the step's command and the nodes it flags
+        self.held: MotorLaw | None = None                     # the last law applied
+
+    def command(self, step: int, law: MotorLaw, flagged: list[str], wall: float, current_step: int) -> bool:
+        """A command arrived: True when it is the first in time for the current step's tick (it is queued);
+        False: stale (late, a second copy, or not for a published step)."""
+        if not self.timing.command_arrived(step, wall, current_step) or self.next is not None:
+            return False
+        self.next = (law, flagged)
+        return True
+
+    def tick(self, step: int, wall: float, deadline: float) -> tuple[MotorLaw, list[str], list[float]]:
+        """The tick that ends `step`: the law to integrate it with, the nodes its watchdog flags name, and
+        the /arm/loop_timing values (LOOP_TIMING_NAMES)."""
+        held = self.next is None
+        if held:
+            law = self.held if self.held is not None else MotorLaw(current=np.zeros(self.n_motors))
+            flagged = []
+            if law.has_feedback:
+                law = replace(law, reference=law.reference + law.reference_rate * self.Ts)
+        else:
+            law, flagged = self.next
+        latency, lateness, period = self.timing.tick(step, wall, deadline, held)
+        self.next, self.held = None, law
+        return law, flagged, [latency, lateness, period, float(held)]

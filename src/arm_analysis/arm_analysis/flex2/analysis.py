@@ -16,17 +16,15 @@ from pathlib import Path
 
 import numpy as np
 
-from arm_recording import cdr_arrays
-
 from arm_analysis import drive as drive_analysis, loop_timing as loop_timing_analysis
-from arm_recording.bag_reader import read_bag
-from arm_analysis.run_record import last_status_values, run_record
+from arm_analysis.load import NotAnalysable, Recording, as_recording, last_status_values
 from arm_models.flex2.model import JOINT_NAMES
 
 ERROR_READING = "x - x_ref"          # the published tables' sign (the printed definition is x_ref − x)
 ERROR_SIGN = +1.0                    # e = ERROR_SIGN · (x − x̃)
 ERROR_NAMES = tuple(f"e{i}" for i in range(1, 9))
 POSITION_ERRORS = ("e1", "e3", "e5", "e7")
+MOTORS = ("motor1", "motor2")
 
 
 @dataclass
@@ -50,46 +48,35 @@ class Flex2Recording:
         return ERROR_SIGN * (self.x - self.x_ref)
 
 
-def _columns(names, pos, vel, what):
-    """(position, velocity)-per-joint columns in flex2's state order, by joint name."""
-    index = {n: i for i, n in enumerate(names)}
-    missing = [j for j in JOINT_NAMES if j not in index]
-    if missing:
-        raise ValueError(f"joints {missing} missing from {what} (names: {names})")
-    x = np.empty((pos.shape[0], 8))
-    for k, j in enumerate(JOINT_NAMES):
-        x[:, 2 * k], x[:, 2 * k + 1] = pos[:, index[j]], vel[:, index[j]]
-    return x, index
+def _state(series, pos: str, vel: str, what: str) -> np.ndarray:
+    """(n, 8): (position, velocity) per joint in flex2's state order, by joint name."""
+    p, v = series.columns(pos, JOINT_NAMES, what), series.columns(vel, JOINT_NAMES, what)
+    x = np.empty((len(series), 8))
+    x[:, 0::2], x[:, 1::2] = p, v
+    return x
 
 
-def _unique_by_stamp(stamps: np.ndarray):
-    """Indices of the first message of each stamp, in stamp order, and how many duplicates were dropped."""
-    first = cdr_arrays.first_of_each_stamp(stamps)
-    return first, len(stamps) - len(first)
+def from_recording(rec: Recording) -> Flex2Recording:
+    """flex2's reading of a recording: the state x and the reference x̃ at the stamps both have."""
+    if not rec.has("/joint_states"):
+        raise NotAnalysable(f"{rec.path}: no /joint_states in the recording")
+    states = rec.joint_states
+    x = _state(states, "position", "velocity", "/joint_states")
+    torque = states.columns("effort", MOTORS, "/joint_states")
+    ref = rec.reference if rec.has("/arm/reference") else None
+    x_ref = _state(ref, "positions", "velocities", "/arm/reference") if ref is not None else np.zeros((0, 8))
+    ref_stamps = ref.stamps_ns if ref is not None else np.zeros(0, np.int64)
+    common, i_state, i_ref = np.intersect1d(states.stamps_ns, ref_stamps, return_indices=True)
+    drive = drive_analysis.drive_trace(rec.topic("/arm/drive"), int(states.stamps_ns[-1])) \
+        if rec.has("/arm/drive") else None
+    loop = loop_timing_analysis.loop_trace(rec.topic("/arm/loop_timing")) if rec.has("/arm/loop_timing") else None
+    return Flex2Recording(common / 1e9, x[i_state], x_ref[i_ref], torque[i_state], rec.run_info, rec.diagnostics,
+                          rec.design, rec.truncated, rec.truncation_reason, states.duplicates, rec.path, drive, loop)
 
 
-def load_recording(path: str | Path) -> Flex2Recording:
-    bag = read_bag(path, topics=("/diagnostics", "/arm/controller_design"),
-                   raw_topics=("/joint_states", "/arm/reference", "/arm/drive", "/arm/loop_timing"))
-    raw_states = [data for _, data in bag.raw.get("/joint_states", [])]
-    if not raw_states:
-        raise ValueError(f"{path}: no /joint_states in the recording")
-    stamps, names, (pos, vel, eff) = cdr_arrays.series(raw_states, cdr_arrays.joint_state_layout)
-    keep, duplicates = _unique_by_stamp(stamps)
-    x, index = _columns(names, pos[keep], vel[keep], "/joint_states")
-    torque = np.column_stack([eff[keep, index[m]] for m in ("motor1", "motor2")])
-    ref_stamps, ref_names, (rpos, rvel, _acc, _eff) = cdr_arrays.series(
-        [data for _, data in bag.raw.get("/arm/reference", [])], cdr_arrays.trajectory_layout)
-    ref_keep, _ = _unique_by_stamp(ref_stamps)
-    x_ref, _ = _columns(ref_names, rpos[ref_keep], rvel[ref_keep], "/arm/reference") if len(ref_keep) else \
-        (np.zeros((0, 8)), None)
-    common, i_state, i_ref = np.intersect1d(stamps[keep], ref_stamps[ref_keep], return_indices=True)
-    run = run_record(bag)
-    drive = drive_analysis.drive_trace([data for _, data in bag.raw.get("/arm/drive", [])],
-                                       float(stamps[keep][-1]) / 1e9)
-    loop = loop_timing_analysis.loop_trace([data for _, data in bag.raw.get("/arm/loop_timing", [])])
-    return Flex2Recording(common / 1e9, x[i_state], x_ref[i_ref], torque[i_state], run.run_info, run.diagnostics,
-                          run.design, run.truncated, run.truncation_reason, duplicates, Path(path), drive, loop)
+def load_recording(source) -> Flex2Recording:
+    """flex2's reading of the recording at a path (a bag directory or a .mcap), or of a loaded Recording."""
+    return from_recording(as_recording(source))
 
 
 def windowed_extremes(t: np.ndarray, e: np.ndarray, window: tuple[float, float]) -> dict:
@@ -97,7 +84,7 @@ def windowed_extremes(t: np.ndarray, e: np.ndarray, window: tuple[float, float])
     t0, t1 = window
     mask = (t >= t0 - 1e-9) & (t <= t1 + 1e-9)
     if not mask.any():
-        raise ValueError(f"no samples in the window [{t0}, {t1}] s (recording spans "
+        raise NotAnalysable(f"no samples in the window [{t0}, {t1}] s (recording spans "
                          f"{t[0] if len(t) else float('nan'):.3f}–{t[-1] if len(t) else float('nan'):.3f} s)")
     ew = e[mask]
     i = np.argmax(np.abs(ew), axis=0)
@@ -108,7 +95,7 @@ def windowed_extremes(t: np.ndarray, e: np.ndarray, window: tuple[float, float])
 def analyse(rec: Flex2Recording, window: tuple[float, float] | None = None, published: dict | None = None) -> dict:
     """The report of one run (report.json): errors in the window, currents, counts, the published match."""
     if not len(rec.t):
-        raise ValueError(f"{rec.path}: no state with a matching reference was recorded")
+        raise NotAnalysable(f"{rec.path}: no state with a matching reference was recorded")
     if window is None:
         window = tuple(rec.run_info.get("window", (rec.t[0], rec.t[-1])))
     window_note = ""

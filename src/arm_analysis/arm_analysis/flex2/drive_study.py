@@ -14,7 +14,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from arm_analysis.flex2.analysis import POSITION_ERRORS
+from arm_analysis import report_writer
+from arm_analysis.flex2.analysis import POSITION_ERRORS, load_recording
 from arm_analysis.study import SweepRun
 
 GENEROUS_V = 1e9
@@ -128,13 +129,10 @@ def comparison_table(rows: list[dict], published: bool = False) -> str:
 
 def plot_comparison(out_dir: Path, names: list[str]) -> Path | None:
     """e1 and e3 of the pd_ff runs over time, one curve per drive."""
-    from arm_analysis.flex2.analysis import load_recording
     if not names:
         return None
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    fig = report_writer.figure(figsize=(8, 6))
+    axes = fig.subplots(2, 1, sharex=True)
     for name in names:
         rec = load_recording(out_dir / name)
         for ax, col in zip(axes, (0, 2)):
@@ -146,11 +144,7 @@ def plot_comparison(out_dir: Path, names: list[str]) -> Path | None:
         ax.legend()
     axes[0].set_title("pd_ff: position errors, ideal current source against the electrical drive")
     axes[1].set_xlabel("t [s]")
-    path = out_dir / "drive_comparison.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return report_writer.save_figure(fig, out_dir / "drive_comparison.png")
 
 
 SWEEP = Flex2DriveStudy()

@@ -1,5 +1,6 @@
 """flex2 implementability: can the published controller run as a plain sampled loop, and what does a sampled
-design achieve? (the study the dissertation does not make; spec "Stiffness and sampling").
+design achieve? (the study the dissertation does not make; docs/flex2-model.md, "Stiffness and the two command
+modes").
 
 For each case (``point`` with m2 = 1, L2 = 0.8 and ``rotating`` with the four (m2, L2) of Tables 4–7) and each
 model variant (``published``, ``physical``):
@@ -8,7 +9,7 @@ model variant (``published``, ``physical``):
   oriented to the variant) is Schur-stable at the linearisation A(x̃(t)) about the reference state at every
   sampled time — the reference's velocities included (they enter the Coriolis terms of A). Optionally further
   states (`extra_states`) are added to the worst case; the study adds x(0) = 0, the start every run has to
-  pass through (the spec's "worst over the trajectory" numbers are the limits there, not at x̃).
+  pass through (the "worst over the trajectory" limits of docs/flex2-model.md hold there, not at x̃).
 - `measured_zoh_limit`: the same limit measured with the stack (`offline.run_flex2`, bit-identical to the ROS
   run): command = zoh, gains = published, controller = pd, by bisection on a log scale over a finite horizon.
 - `dlqr_sweep`: the sampled design `gains = dlqr` (DLQR_Q/R on the zero-order-hold model at Ts) in zoh mode with
@@ -30,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from arm_analysis import report_writer
 from arm_analysis.flex2.analysis import ERROR_SIGN, windowed_extremes
 from arm_common.system import simulate
 from arm_common.scenarios import load
@@ -283,11 +285,9 @@ def _dlqr_task(case: dict, variant: str, Ts: float, duration: float, window) -> 
 def _plot(result: dict, path: Path) -> dict:
     """Error and peak current against Ts (log axes), one column per variant, one line per case. Returns the
     data behind every line (panel → case → {Ts, y}), taken from the drawn lines."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     variants = sorted(result["variants"], key=lambda v: v != "physical")   # the engineering variant first
-    fig, axes = plt.subplots(2, len(variants), figsize=(6 * len(variants), 7.5), sharex=True, squeeze=False)
+    fig = report_writer.figure(figsize=(6 * len(variants), 7.5))
+    axes = fig.subplots(2, len(variants), sharex=True, squeeze=False)
     data = {}
     quantities = (("max_abs_position_error", "max |e1,e3,e5,e7| over the window [rad]"),
                   ("peak_current", "peak |U| over the run, max over motors [A]"))
@@ -316,9 +316,7 @@ def _plot(result: dict, path: Path) -> dict:
                 ax.set_xlabel("Ts [s]")
             ax.legend(fontsize=7)
     fig.text(0.01, 0.005, "x = diverged or no design exists (drawn at the top of the panel)", fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    report_writer.save_figure(fig, path)
     return data
 
 

@@ -1,6 +1,6 @@
-"""The published results we can see (seed 000, Table 3: largest signed error over t ∈ [15, 20] s, point case).
+"""The published results we can see (the dissertation's Table 3: largest signed error over t ∈ [15, 20] s, point case).
 
-Tables 4–7 (rotating) are held out of the seeds: there is nothing to compare them with here.
+Tables 4–7 (rotating) are held out (docs/sources.md): there is nothing to compare them with here.
 """
 TABLE3 = {
     "pd": {"e1": 0.02022, "e2": 0.000006, "e3": 0.005444, "e4": -0.0000006, "e5": -0.01863,

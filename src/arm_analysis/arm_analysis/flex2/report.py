@@ -1,16 +1,13 @@
-"""report.json, report.md and the PNG plots of a run, written next to its recording."""
+"""flex2's report of a run: report.json, report.md and the dissertation's figures (report_writer writes them)."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-import numpy as np
-
-from arm_analysis import drive as drive_analysis, loop_timing as loop_timing_analysis
-
+from arm_analysis import drive as drive_analysis, loop_timing as loop_timing_analysis, report_writer
 from arm_analysis.flex2 import analysis as flex2_analysis
 from arm_analysis.flex2.analysis import ERROR_NAMES, POSITION_ERRORS, Flex2Recording
 from arm_analysis.flex2.published import published_for
+from arm_analysis.load import as_recording
 
 
 def error_table(report: dict) -> str:
@@ -29,6 +26,23 @@ def error_table(report: dict) -> str:
 def whole_run_line(whole: dict) -> str:
     return ("Over the whole run: peak |e| " + ", ".join(f"{k} {v:.4g}" for k, v in whole["peak_abs"].items())
             + "; RMS " + ", ".join(f"{k} {v:.4g}" for k, v in whole["rms"].items()) + ".")
+
+
+def drive_text(report: dict) -> str:
+    text = drive_analysis.markdown(report["drive"], report["settings"])
+    if report["drive"].get("ideal"):
+        text += ("\n\nThe arm's errors against the ideal current source (the same settings with mode=ideal; "
+                 "window statistic and whole-run RMS):\n\n"
+                 + flex2_analysis.twin_table(report["drive"]["ideal"], "this drive", "ideal"))
+    return text
+
+
+def realtime_text(report: dict) -> str:
+    text = loop_timing_analysis.markdown(report["realtime"])
+    if report["realtime"].get("lockstep"):
+        text += "\n\n" + flex2_analysis.twin_table(report["realtime"]["lockstep"], "real-time",
+                                                   "lockstep (same settings)")
+    return text
 
 
 def markdown(report: dict) -> str:
@@ -51,9 +65,8 @@ def markdown(report: dict) -> str:
         f"{report['currents']['steady_A'][1]:.4g} A.",
         "",
         *([whole_run_line(report["whole_run"]), ""] if "whole_run" in report else []),
-        *([drive_analysis.markdown(report["drive"], s), ""] if "drive" in report else []),
-        *([loop_timing_analysis.markdown(report["realtime"], report["realtime"].get("lockstep")), ""]
-          if "realtime" in report else []),
+        *([drive_text(report), ""] if "drive" in report else []),
+        *([realtime_text(report), ""] if "realtime" in report else []),
         f"Run: {report['steps']} steps, {report['wall_s']:.2f} s wall ({report['steps_per_s']:.0f} steps/s); "
         f"rejected {report['counts']['rejected']}, stale {report['counts']['stale']}, "
         f"retransmits {report['counts']['retransmits']}; sim: {report['sim_message']}"
@@ -62,20 +75,10 @@ def markdown(report: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _save(fig, ax_list, path: Path, data: dict) -> None:
-    """Save the figure and keep the data behind every curve (label → (x, y)) for the tests."""
-    data[path.name] = {line.get_label(): (line.get_xdata(), line.get_ydata())
-                       for ax in ax_list for line in ax.get_lines()}
-    fig.tight_layout()
-    fig.savefig(path, dpi=90)
-
-
-def plots(rec: Flex2Recording, report: dict, out_dir: Path) -> dict:
+def draw_plots(rec: Flex2Recording, report: dict, out_dir: Path) -> dict:
     """The dissertation's figures: (a) position errors, (b) velocity errors, (c) the steady state, plus link
     and motor angles and motor currents. Returns {file name: {curve label: (x, y)}}."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    out_dir = Path(out_dir)
     e, t = rec.errors, rec.t
     data: dict = {}
     title = f"{report['scenario']} {report['controller']}"
@@ -83,17 +86,18 @@ def plots(rec: Flex2Recording, report: dict, out_dir: Path) -> dict:
              ("errors_velocity.png", "(b) velocity errors [rad/s]", [1, 3, 5, 7], None),
              ("errors_steady.png", "(c) steady state (window) [rad]", [0, 2, 4, 6], tuple(report["window"]))]
     for fname, label, cols, window in specs:
-        fig, ax = plt.subplots(figsize=(8, 4.5))
-        mask = np.ones_like(t, dtype=bool) if window is None else (t >= window[0]) & (t <= window[1])
+        fig = report_writer.figure(figsize=(8, 4.5))
+        ax = fig.subplots()
+        mask = slice(None) if window is None else (t >= window[0]) & (t <= window[1])
         for c in cols:
             ax.plot(t[mask], e[mask, c], label=ERROR_NAMES[c])
         ax.set_xlabel("t [s]")
         ax.set_title(f"{title}: {label}")
         ax.grid(True, alpha=0.3)
         ax.legend()
-        _save(fig, [ax], out_dir / fname, data)
-        plt.close(fig)
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+        report_writer.save_figure(fig, out_dir / fname, data)
+    fig = report_writer.figure(figsize=(8, 6))
+    a1, a2 = fig.subplots(2, 1, sharex=True)
     for k, name in enumerate(("theta1", "theta2", "thetaM1", "thetaM2")):
         a1.plot(t, rec.x[:, 2 * k], label=name)
     a1.set_ylabel("angle [rad]")
@@ -108,8 +112,7 @@ def plots(rec: Flex2Recording, report: dict, out_dir: Path) -> dict:
     a2.set_xlabel("t [s]")
     a2.legend()
     a2.grid(True, alpha=0.3)
-    _save(fig, [a1, a2], out_dir / "angles_currents.png", data)
-    plt.close(fig)
+    report_writer.save_figure(fig, out_dir / "angles_currents.png", data)
     if rec.drive is not None:
         ideal = flex2_analysis.twin_run({**report["settings"], "mode": "ideal"})
         errors = {f"{e} this drive": (t, rec.errors[:, c]) for e, c in (("e1", 0), ("e3", 2))}
@@ -117,29 +120,30 @@ def plots(rec: Flex2Recording, report: dict, out_dir: Path) -> dict:
             e_ideal = flex2_analysis.ERROR_SIGN * (ideal.x - ideal.extra["x_ref"])
             errors.update({f"{e} ideal": (ideal.t, e_ideal[:, c]) for e, c in (("e1", 0), ("e3", 2))})
         drive_analysis.plot(rec.drive, float(report["settings"].get("Ts", 1e-3)), title, out_dir / "drive.png",
-                            lambda f, axes, path: _save(f, axes, path, data), errors)
+                            data, errors)
     return data
 
 
-def write(rec: Flex2Recording, report: dict, out_dir: Path, with_plots: bool = True) -> list[Path]:
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "report.json").write_text(json.dumps(report, indent=2, default=float))
-    (out_dir / "report.md").write_text(markdown(report))
-    files = [out_dir / "report.json", out_dir / "report.md"]
-    if with_plots:
-        files += [out_dir / name for name in plots(rec, report, out_dir)]
-    return files
-
-
-def analyse_recording(path: Path, window=None, plots: bool = True) -> dict:
-    """Read the recording, analyse it, write report.json/report.md/plots next to it; return the report."""
-    path = Path(path)
-    rec = flex2_analysis.load_recording(path)
+def _analysed(source, window) -> tuple[Flex2Recording, dict]:
+    rec = flex2_analysis.from_recording(as_recording(source))
     info = rec.run_info
     pub = published_for(info.get("scenario", ""), info.get("settings", {})) if info else None
-    rep = flex2_analysis.analyse(rec, window, pub)
-    write(rec, rep, path if path.is_dir() else path.parent, with_plots=plots)
-    return rep
+    return rec, flex2_analysis.analyse(rec, window, pub)
 
 
-__all__ = ["write", "markdown", "error_table", "plots", "analyse_recording", "POSITION_ERRORS"]
+def report_of(rec, window=None) -> dict:
+    """The report of a loaded Recording; nothing is written."""
+    return _analysed(rec, window)[1]
+
+
+def analyse_recording(path, window=None, plots: bool = True, out=None) -> dict:
+    """Read the recording (a path, or a loaded Recording), analyse it, and write report.json, report.md and the
+    figures into `out` (default: the bag directory, the run's own report); return the report."""
+    source = as_recording(path)
+    rec, report = _analysed(source, window)
+    report_writer.write(report, markdown(report), out if out is not None else report_writer.default_out(source.path),
+                        (lambda folder: draw_plots(rec, report, folder)) if plots else None)
+    return report
+
+
+__all__ = ["markdown", "error_table", "draw_plots", "analyse_recording", "report_of", "POSITION_ERRORS"]

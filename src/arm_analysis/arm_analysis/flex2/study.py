@@ -12,10 +12,10 @@ setting (passed to every run); implementability=true|false (the zoh study, flex2
 """
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
+from arm_analysis import report_writer
 from arm_analysis.flex2.analysis import ERROR_NAMES, POSITION_ERRORS, compare
 from arm_analysis.flex2.published import TABLE3
 from arm_analysis.study import SweepRun
@@ -67,7 +67,7 @@ class Flex2Study:
 
     def summarize(self, reports: dict, failures: dict, out_dir: Path, sets: dict | None = None) -> str:
         text = study_markdown(reports, failures)
-        (out_dir / "study.json").write_text(json.dumps(study_tables(reports), indent=2, default=float))
+        (out_dir / "study.json").write_text(report_writer.dumps(study_tables(reports)))
         if _truthy((sets or {}).get("implementability", True)):
             from arm_analysis.flex2 import implementability as flex2_implementability
             flex2_implementability.study(out_dir)

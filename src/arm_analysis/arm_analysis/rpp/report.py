@@ -18,22 +18,19 @@ of the three controllers on that joint (decided by the sweep, which has all thre
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from arm_recording import cdr_arrays
-from arm_recording.bag_reader import read_bag
-from arm_analysis.run_record import last_status_values, run_record
+from arm_analysis import report_writer
+from arm_analysis.load import NotAnalysable, Recording, as_recording, last_status_values
+from arm_analysis.step_metrics import held_rms, step_metrics
 from arm_analysis.study import SweepRun
 from arm_control.rpp import lqr as rpp_lqr
-from arm_analysis.step_metrics import held_rms, step_metrics
 from arm_models.rpp.model import JOINT_NAMES
 
-RAW_TOPICS = ("/joint_states", "/arm/reference")   # read as arrays straight from CDR (cdr_arrays)
 COMPARED = ("pid_parallel", "pid_interactive", "lqr")
 LABELS = {"pid_parallel": "PID parallel (eq 9)", "pid_interactive": "PID interactive (eq 10)",
           "pid_textbook_parallel": "PID textbook parallel", "pid_textbook_series": "PID textbook series",
@@ -79,33 +76,25 @@ class RppRecording:
     path: Path = field(default=Path("."))
 
 
-def _columns(names: list[str], what: str) -> list[int]:
-    index = {n: i for i, n in enumerate(names)}
-    missing = [j for j in JOINT_NAMES if j not in index]
-    if missing:
-        raise ValueError(f"joints {missing} missing from {what} (names: {names})")
-    return [index[j] for j in JOINT_NAMES]
+def from_recording(rec: Recording) -> RppRecording:
+    """rpp's reading of a recording: y, r and u at the stamps with both a state and a reference."""
+    if not rec.has("/joint_states"):
+        raise NotAnalysable(f"{rec.path}: no /joint_states in the recording")
+    if not rec.has("/arm/reference"):
+        raise NotAnalysable(f"{rec.path}: no /arm/reference in the recording")
+    states = rec.joint_states
+    y = states.columns("position", JOINT_NAMES, "/joint_states")
+    effort = states.columns("effort", JOINT_NAMES, "/joint_states")
+    u = np.vstack([effort[1:], np.full((1, len(JOINT_NAMES)), np.nan)])  # the effort of t_k+1 was held from t_k
+    r = rec.reference.columns("positions", JOINT_NAMES, "/arm/reference")
+    common, i_state, i_ref = np.intersect1d(states.stamps_ns, rec.reference.stamps_ns, return_indices=True)
+    return RppRecording(common / 1e9, y[i_state], r[i_ref], u[i_state], rec.run_info, rec.design, rec.diagnostics,
+                        rec.truncated, rec.truncation_reason, rec.path)
 
 
-def load_recording(path: str | Path) -> RppRecording:
-    bag = read_bag(path, topics=("/diagnostics", "/arm/controller_design"), raw_topics=RAW_TOPICS)
-    raw_states = [data for _, data in bag.raw.get("/joint_states", [])]
-    if not raw_states:
-        raise ValueError(f"{path}: no /joint_states in the recording")
-    stamps, names, (position, _, effort) = cdr_arrays.series(raw_states, cdr_arrays.joint_state_layout)
-    keep, cols = cdr_arrays.first_of_each_stamp(stamps), _columns(names, "/joint_states")
-    stamps, y, effort = stamps[keep], position[keep][:, cols], effort[keep][:, cols]
-    u = np.vstack([effort[1:], np.full((1, len(cols)), np.nan)])  # the effort of t_k+1 was held from t_k
-    ref_stamps, ref_names, ref_arrays = cdr_arrays.series([data for _, data in bag.raw.get("/arm/reference", [])],
-                                                          cdr_arrays.trajectory_layout)
-    if not len(ref_stamps):
-        raise ValueError(f"{path}: no /arm/reference in the recording")
-    ref_keep = cdr_arrays.first_of_each_stamp(ref_stamps)
-    r = ref_arrays[0][ref_keep][:, _columns(ref_names, "/arm/reference")]
-    common, i_state, i_ref = np.intersect1d(stamps, ref_stamps[ref_keep], return_indices=True)
-    run = run_record(bag)
-    return RppRecording(common / 1e9, y[i_state], r[i_ref], u[i_state], run.run_info, run.design, run.diagnostics,
-                        run.truncated, run.truncation_reason, Path(path))
+def load_recording(source) -> RppRecording:
+    """rpp's reading of the recording at a path, or of a loaded Recording."""
+    return from_recording(as_recording(source))
 
 
 # --- metrics ----------------------------------------------------------------------------------------------------
@@ -168,27 +157,18 @@ def lqr_reproduction() -> dict:
     return out
 
 
-
-def _jsonable(value):
-    """NaN and ±inf → None (null: not reached / unlimited), recursively, so report.json is strict JSON."""
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
+_jsonable = report_writer.strict   # what tests/core/test_rpp_stack_core.py calls; report_writer writes the file
 
 
 def analyse(rec: RppRecording, window: tuple[float, float] | None = None) -> dict:
-    """The report of one run (module docstring); non-finite numbers stay NaN/inf here (see ``_jsonable``)."""
+    """The report of one run (module docstring); non-finite numbers stay NaN/inf here (report.json: null)."""
     if len(rec.t) < 2:
-        raise ValueError(f"{rec.path}: fewer than two states with a matching reference were recorded")
+        raise NotAnalysable(f"{rec.path}: fewer than two states with a matching reference were recorded")
     window = tuple(rec.run_info.get("window", (0.0, math.inf))) if window is None else tuple(window)
     window = (max(float(window[0]), float(rec.t[0])), min(float(window[1]), float(rec.t[-1])))
     mask = (rec.t >= window[0] - 1e-9) & (rec.t <= window[1] + 1e-9)
     if mask.sum() < 2:
-        raise ValueError(f"fewer than two samples in the window {list(window)} s")
+        raise NotAnalysable(f"fewer than two samples in the window {list(window)} s")
     steps = step_table(rec.t[mask], rec.y[mask], rec.r[mask], rec.u[mask])
     design = rec.design or {}
     controller = design.get("controller", rec.run_info.get("settings", {}).get("controller", "unknown"))
@@ -339,14 +319,13 @@ def markdown(report: dict) -> str:
 
 # --- plots ------------------------------------------------------------------------------------------------------
 
-def plot_joints(curves: dict[str, RppRecording], out_dir: Path, prefix: str, title: str) -> list[Path]:
-    """One figure per joint (the source's Figures 4-6): position and reference above, u below, every curve."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    files = []
+def plot_joints(curves: dict[str, RppRecording], out_dir: Path, prefix: str, title: str) -> dict:
+    """One figure per joint (the source's Figures 4-6): position and reference above, u below, every curve.
+    Returns {file name: {curve label: (x, y)}}."""
+    data: dict = {}
     for k, j in enumerate(JOINT_NAMES):
-        fig, (ax_y, ax_u) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, height_ratios=(2, 1))
+        fig = report_writer.figure(figsize=(8, 6))
+        ax_y, ax_u = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
         for label, rec in curves.items():
             ax_y.plot(rec.t, rec.y[:, k], label=label)
             ax_u.step(rec.t[:-1], rec.u[:-1, k], where="post", label=label)  # held over each step
@@ -360,25 +339,25 @@ def plot_joints(curves: dict[str, RppRecording], out_dir: Path, prefix: str, tit
         ax_u.set_ylabel("u [N·m]" if j == "joint1" else "u [N]")
         ax_u.set_xlabel("t [s]")
         ax_u.grid(True, alpha=0.3)
-        fig.tight_layout()
-        path = out_dir / f"{prefix}_{j}.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        files.append(path)
-    return files
+        report_writer.save_figure(fig, Path(out_dir) / f"{prefix}_{j}.png", data)
+    return data
 
 
-def analyse_recording(path, window=None, plots: bool = True) -> dict:
-    """Read the recording, analyse it, write report.json, report.md and step_joint*.png next to it."""
-    path = Path(path)
-    rec = load_recording(path)
+def report_of(rec, window=None) -> dict:
+    """The report of a loaded Recording; nothing is written."""
+    return analyse(from_recording(as_recording(rec)), window)
+
+
+def analyse_recording(path, window=None, plots: bool = True, out=None) -> dict:
+    """Read the recording (a path, or a loaded Recording), analyse it, and write report.json, report.md and
+    step_joint*.png into `out` (default: the bag directory, the run's own report); return the report."""
+    source = as_recording(path)
+    rec = from_recording(source)
     report = analyse(rec, window)
-    out_dir = path if path.is_dir() else path.parent
-    (out_dir / "report.json").write_text(json.dumps(_jsonable(report), indent=2, allow_nan=False))
-    (out_dir / "report.md").write_text(markdown(report))
-    if plots:
-        plot_joints({LABELS.get(report["controller"], report["controller"]): rec}, out_dir, "step",
-                    report["scenario"])
+    label = LABELS.get(report["controller"], report["controller"])
+    report_writer.write(report, markdown(report), out if out is not None else report_writer.default_out(source.path),
+                        (lambda folder: plot_joints({label: rec}, folder, "step", report["scenario"])) if plots
+                        else None)
     return report
 
 

@@ -8,21 +8,19 @@ node hands out the planner's samples). Applied torques: k_t × the current the d
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from arm_recording.bag_reader import joint_state_arrays, read_bag
-from arm_analysis.run_record import last_status_values, run_record
+from arm_analysis import report_writer
+from arm_analysis.load import NotAnalysable, Recording, as_recording, last_status_values
 from arm_analysis.study import SweepRun
 from arm_control.rrr.planning import LOCAL_METHODS, TABLE4_CASES, TABLE4_PUBLISHED, square_path, torque_metrics
 from arm_models.rrr.model import forward_kinematics, joint_positions
 from arm_models.rrr.parameters import JOINT_NAMES, MOTOR_NAMES, RRR_MODEL_PARAMETERS, model_from_config
 
-ANALYSED_TOPICS = ("/joint_states", "/arm/reference", "/arm/motor_current", "/diagnostics")
 PLANT_MASS_MATRIX = "textbook"   # the sim and the controller model the rigid arm whatever the planner used
 
 
@@ -67,67 +65,33 @@ def plant_model(rec: RrrRecording):
     return model_from_config({p.name: sim.get(p.name, p.default) for p in RRR_MODEL_PARAMETERS})
 
 
-def _stamp(msg) -> int:
-    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
-
-
-def _reference(bag) -> dict[int, tuple]:
-    """stamp → (q, q̇, q̈, τ) of /arm/reference, the first message of each stamp."""
-    out = {}
-    for _, msg in bag.messages.get("/arm/reference", []):
-        stamp = _stamp(msg)
-        if stamp in out:
-            continue
-        index = [list(msg.joint_names).index(j) for j in JOINT_NAMES]
-        point = msg.points[0]
-        out[stamp] = tuple(np.array([getattr(point, f)[i] for i in index], dtype=float)
-                           for f in ("positions", "velocities", "accelerations", "effort"))
-    return out
-
-
-def _currents(bag) -> dict[int, list]:
-    """stamp → the motor currents the driver held (the first message of each stamp). Read by name: a command the
-    driver's watchdog flagged carries extra labelled entries."""
-    out = {}
-    for _, msg in bag.messages.get("/arm/motor_current", []):
-        stamp = _stamp(msg)
-        if stamp not in out:
-            index = {n: i for i, n in enumerate(msg.name)}
-            out[stamp] = [msg.effort[index[m]] for m in MOTOR_NAMES]
-    return out
-
-
-def _rows(stamps_ns, values, wanted) -> np.ndarray:
-    """Rows of `values` at the `wanted` stamps (NaN where missing)."""
-    where = {int(s): i for i, s in enumerate(stamps_ns)}
-    out = np.full((len(wanted), values.shape[1]), np.nan)
-    for row, s in enumerate(wanted):
-        if s in where:
-            out[row] = values[where[s]]
-    return out
-
-
-def load_recording(path) -> RrrRecording:
-    bag = read_bag(path, topics=ANALYSED_TOPICS)
-    run = run_record(bag)
-    info = run.run_info
-    ref_params = info.get("nodes", {}).get("rrr_reference", {})
+def from_recording(rec: Recording) -> RrrRecording:
+    """rrr's reading of a recording: every series at the planned samples t_0 … t_N that the reference has."""
+    info = rec.run_info
+    ref_params = rec.node("rrr_reference")
     ts_ns = int(round(ref_params.get("Ts", 1e-3) * 1e9))
     n = int(round(ref_params.get("duration", 2.0) * 1e9 / ts_ns))
-    reference = _reference(bag)
-    wanted = [k * ts_ns for k in range(n + 1) if k * ts_ns in reference]
-    if not wanted:
-        raise ValueError(f"{path}: no /arm/reference sample of the planned trajectory was recorded")
-    q_ref, qd_ref, qdd_ref, tau = (np.array([reference[s][f] for s in wanted]) for f in range(4))
-    states = joint_state_arrays(bag, "/joint_states")
-    cols = [states.names.index(j) for j in JOINT_NAMES]
-    q = _rows(states.stamps_ns, states.position[:, cols], wanted)
-    qd = _rows(states.stamps_ns, states.velocity[:, cols], wanted)
-    k_t = float(info.get("nodes", {}).get("sim", {}).get("k_t", 1.0))
-    held = _currents(bag)
-    current = np.array([held.get(s, [np.nan] * 3) for s in wanted], dtype=float)
-    return RrrRecording(np.array(wanted) / 1e9, q_ref, qd_ref, qdd_ref, tau, q, qd, k_t * current, n + 1, info,
-                        run.diagnostics, run.truncated, run.truncation_reason, Path(path))
+    reference = rec.reference if rec.has("/arm/reference") else None
+    planned = np.arange(n + 1, dtype=np.int64) * ts_ns
+    wanted = planned[reference.has(planned)] if reference is not None else planned[:0]
+    if not len(wanted):
+        raise NotAnalysable(f"{rec.path}: no /arm/reference sample of the planned trajectory was recorded")
+    ref = reference.at(wanted)
+    q_ref, qd_ref, qdd_ref, tau = (ref.columns(f, JOINT_NAMES, "/arm/reference")
+                                   for f in ("positions", "velocities", "accelerations", "effort"))
+    states = rec.joint_states.at(wanted)
+    q, qd = (states.columns(f, JOINT_NAMES, "/joint_states") for f in ("position", "velocity"))
+    k_t = float(rec.node("sim").get("k_t", 1.0))
+    # Read by name: a command the driver's watchdog flagged carries extra labelled entries.
+    current = rec.topic("/arm/motor_current").at(wanted).columns("effort", MOTOR_NAMES, "/arm/motor_current") \
+        if rec.has("/arm/motor_current") else np.full((len(wanted), len(MOTOR_NAMES)), np.nan)
+    return RrrRecording(wanted / 1e9, q_ref, qd_ref, qdd_ref, tau, q, qd, k_t * current, n + 1, info,
+                        rec.diagnostics, rec.truncated, rec.truncation_reason, rec.path)
+
+
+def load_recording(source) -> RrrRecording:
+    """rrr's reading of the recording at a path, or of a loaded Recording."""
+    return from_recording(as_recording(source))
 
 
 # ----------------------------------------------------------------------------------------- analysis ---------------
@@ -156,7 +120,7 @@ def analyse(rec: RrrRecording, window=None) -> dict:
     t0, t1 = (float(rec.t[0]), float(rec.t[-1])) if window is None else (float(window[0]), float(window[1]))
     mask = (rec.t >= t0 - 1e-12) & (rec.t <= t1 + 1e-12)
     if not mask.any():
-        raise ValueError(f"no planned sample in the window [{t0}, {t1}] s")
+        raise NotAnalysable(f"no planned sample in the window [{t0}, {t1}] s")
     settings = rec.run_info.get("settings", {})
     ref = rec.node("rrr_reference")
     ctl = rec.node("rrr_controller")
@@ -269,12 +233,14 @@ def markdown(report: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def draw_plots(rec: RrrRecording, report: dict, out_dir: Path) -> list[Path]:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def draw_plots(rec: RrrRecording, report: dict, out_dir: Path) -> dict:
+    """Planned and applied torques, the arm along the square, and the tracking errors. Returns
+    {file name: {curve label: (x, y)}}."""
+    out_dir = Path(out_dir)
+    data: dict = {}
     title = f"case {report['case']} ({report['situation']}), {report['mass_matrix']} M"
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True)
+    fig = report_writer.figure(figsize=(8, 7.5))
+    axes = fig.subplots(3, 1, sharex=True)
     for j, ax in enumerate(axes):
         ax.plot(rec.t, rec.tau_planned[:, j], label="planned")
         ax.plot(rec.t, rec.tau_applied[:, j], "--", label="applied")
@@ -283,24 +249,24 @@ def draw_plots(rec: RrrRecording, report: dict, out_dir: Path) -> list[Path]:
     axes[0].legend()
     axes[0].set_title(f"{title}: joint torques")
     axes[-1].set_xlabel("t [s]")
-    fig.tight_layout()
-    fig.savefig(out_dir / "torques.png", dpi=90)
-    plt.close(fig)
+    report_writer.save_figure(fig, out_dir / "torques.png", data)
 
     model = plant_model(rec)
     measured = np.all(np.isfinite(rec.q), axis=1)
-    fig, ax = plt.subplots(figsize=(6.5, 6.5))
+    fig = report_writer.figure(figsize=(6.5, 6.5))
+    ax = fig.subplots()
     square = square_path(np.linspace(0.0, 2.0, 401))[0]
     ax.plot(square[:, 0], square[:, 1], "k--", lw=1, label="square")
     tip = forward_kinematics(rec.q[measured], model)
     ax.plot(tip[:, 0], tip[:, 1], lw=1.5, label="end effector")
     times = np.linspace(rec.t[0], rec.t[-1], 9)
+    viridis = report_writer.colormap("viridis")
     for n, t in enumerate(times):
         i = int(np.argmin(np.abs(rec.t - t)))
         if not measured[i]:
             continue
         points = joint_positions(rec.q[i], model)
-        ax.plot(points[:, 0], points[:, 1], "o-", color=plt.cm.viridis(n / (len(times) - 1)), lw=2, ms=4,
+        ax.plot(points[:, 0], points[:, 1], "o-", color=viridis(n / (len(times) - 1)), lw=2, ms=4,
                 label=f"t = {rec.t[i]:.2f} s")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
@@ -308,11 +274,10 @@ def draw_plots(rec: RrrRecording, report: dict, out_dir: Path) -> list[Path]:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="lower right")
     ax.set_title(f"{title}: the arm along the square")
-    fig.tight_layout()
-    fig.savefig(out_dir / "arm_square.png", dpi=90)
-    plt.close(fig)
+    report_writer.save_figure(fig, out_dir / "arm_square.png", data)
 
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    fig = report_writer.figure(figsize=(8, 5.5))
+    a1, a2 = fig.subplots(2, 1, sharex=True)
     err = np.linalg.norm(forward_kinematics(rec.q, model)[:, :2] - square_path(rec.t)[0], axis=1)
     a1.plot(rec.t, 1e3 * err)
     a1.set_ylabel("|p − p_d| [mm]")
@@ -324,22 +289,23 @@ def draw_plots(rec: RrrRecording, report: dict, out_dir: Path) -> list[Path]:
     a2.set_xlabel("t [s]")
     a2.legend()
     a2.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out_dir / "tracking.png", dpi=90)
-    plt.close(fig)
-    return [out_dir / "torques.png", out_dir / "arm_square.png", out_dir / "tracking.png"]
+    report_writer.save_figure(fig, out_dir / "tracking.png", data)
+    return data
 
 
-def analyse_recording(path, window=None, plots: bool = True) -> dict:
-    """Read the recording, analyse it, write report.json/report.md/plots next to it; return the report."""
-    path = Path(path)
-    rec = load_recording(path)
+def report_of(rec, window=None) -> dict:
+    """The report of a loaded Recording; nothing is written."""
+    return analyse(from_recording(as_recording(rec)), window)
+
+
+def analyse_recording(path, window=None, plots: bool = True, out=None) -> dict:
+    """Read the recording (a path, or a loaded Recording), analyse it, and write report.json, report.md and the
+    figures into `out` (default: the bag directory, the run's own report); return the report."""
+    source = as_recording(path)
+    rec = from_recording(source)
     report = analyse(rec, window)
-    out_dir = path if path.is_dir() else path.parent
-    (out_dir / "report.json").write_text(json.dumps(report, indent=2, default=float))
-    (out_dir / "report.md").write_text(markdown(report))
-    if plots:
-        draw_plots(rec, report, out_dir)
+    report_writer.write(report, markdown(report), out if out is not None else report_writer.default_out(source.path),
+                        (lambda folder: draw_plots(rec, report, folder)) if plots else None)
     return report
 
 
@@ -387,11 +353,11 @@ class Table4Sweep:
         lines += ["", "## Checks on our rows (each optimum's search space contains the fixed rows it is compared with)"]
         lines += consistency_checks(by_case)
         lines += ["", "## Where the source is inconsistent or silent", "", *SOURCE_NOTES]
-        (Path(out_dir) / "table4.json").write_text(json.dumps(
+        (Path(out_dir) / "table4.json").write_text(report_writer.dumps(
             {case: {k: by_case[case][k] for k in ("situation", "k", "alpha_1a_deg", "vertex_alphas_deg", "E",
                                                    "tau_max", "E_applied", "tau_max_applied", "published",
                                                    "mass_matrix")}
-             for case in TABLE4_CASES if case in by_case}, indent=2, default=float))
+             for case in TABLE4_CASES if case in by_case}))
         return "\n".join(lines)
 
 

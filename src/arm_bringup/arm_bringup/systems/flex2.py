@@ -7,6 +7,9 @@
 `controller` chooses the nodes: pd (lqr_pid alone), pd_ff (with the gravity feedforward), pid_ff (integral
 action too). `controller_node=PACKAGE/EXECUTABLE` puts a user's own feedback node in lqr_pid's place
 (docs/adding-a-controller.md).
+
+`plant.<name>` (a model parameter: `plant.k_s=480`) sets the simulated plant's value alone, after the shared
+`<name>` that every model-holding node gets: the controllers keep the nominal model (robustness studies).
 """
 from __future__ import annotations
 
@@ -16,7 +19,7 @@ from arm_common.motor_law import MotorLaw
 from arm_common.parameters import Param, ParameterError, check
 from arm_common.system import Conformance, NodeSpec, System
 from arm_control.flex2.parameters import FEEDFORWARD_PARAMETERS, LQR_PID_PARAMETERS, REFERENCE_PARAMETERS
-from arm_models.flex2.parameters import motor_k_t
+from arm_models.flex2.parameters import FLEX2_MODEL_PARAMETERS, motor_k_t
 from arm_motor_drive.parameters import DRIVER_PARAMETERS, drive_settings
 from arm_sim.parameters import sim_schema
 
@@ -37,8 +40,25 @@ def flex2_drive_settings(settings: dict) -> dict:
     return drive_settings(settings, motor_k_t(settings))
 
 
+PLANT_PREFIX = "plant."
+
+
+def plant_only(settings: dict) -> dict:
+    """The `plant.<name>` settings as {name: value}: model parameters that only the sim gets."""
+    model = {p.name for p in FLEX2_MODEL_PARAMETERS}
+    out = {}
+    for key, value in settings.items():
+        if key.startswith(PLANT_PREFIX):
+            name = key[len(PLANT_PREFIX):]
+            if name not in model:
+                raise ParameterError(key, value, "plant.<a model parameter>: " + ", ".join(sorted(model)))
+            out[name] = value
+    return out
+
+
 def flex2_nodes(settings: dict) -> list[NodeSpec]:
-    s = dict(settings)
+    plant = plant_only(settings)
+    s = {k: v for k, v in settings.items() if not k.startswith(PLANT_PREFIX)}
     sim_parameters = sim_schema("flex2")
     controller = s.pop("controller")
     if controller not in CONTROLLERS:
@@ -48,9 +68,10 @@ def flex2_nodes(settings: dict) -> list[NodeSpec]:
         raise ParameterError("controller_node", settings["controller_node"], "PACKAGE/EXECUTABLE")
     known = {p.name for schema in (REFERENCE_PARAMETERS, LQR_PID_PARAMETERS, FEEDFORWARD_PARAMETERS,
                                    DRIVER_PARAMETERS, sim_parameters) for p in schema} | {"controller", "controller_node"}
-    unused = sorted(set(settings) - known)
+    unused = sorted(set(s) - known)
     if unused:
-        raise ParameterError(unused[0], settings[unused[0]], "a setting of the flex2 stack: " + ", ".join(sorted(known)))
+        raise ParameterError(unused[0], settings[unused[0]], "a setting of the flex2 stack: " + ", ".join(sorted(known))
+                             + f", or {PLANT_PREFIX}<model parameter>")
     with_ff = controller in ("pd_ff", "pid_ff")
     s["integral"] = controller == "pid_ff"
     nodes = [
@@ -67,7 +88,7 @@ def flex2_nodes(settings: dict) -> list[NodeSpec]:
                              "sampled current loop: use command=zoh)")
     driver["k_b"] = flex2_drive_settings(s)["k_b"]
     nodes.append(NodeSpec("arm_motor_drive", "current_driver", "current_driver", driver, DRIVER_PARAMETERS))
-    sim = pick(sim_parameters, s)
+    sim = {**pick(sim_parameters, s), **plant}
     sim["system"] = "flex2"
     sim["wait_for_nodes"] = ",".join([n.name for n in nodes] + ["recorder"])
     nodes.append(NodeSpec("arm_sim", "sim", "sim", sim, sim_parameters))
@@ -80,8 +101,7 @@ def flex2_twin(nodes: list[NodeSpec]):
     from arm_control.flex2.lqr_pid import law_from_config
     from arm_control.flex2.references import reference
     from arm_models.flex2.model import Flex2Params
-    from arm_motor_drive.driver import driver_from_config
-    from arm_motor_drive.electrical import drive_from_config
+    from arm_motor_drive.step import DriverStep
     from arm_sim.divergence import DivergenceCheck
     from arm_sim.flex2.plant import plant_from_config
     from arm_sim.twin import run_lockstep
@@ -91,8 +111,7 @@ def flex2_twin(nodes: list[NodeSpec]):
     ff = cfg.get("feedforward")
     ff_params = None if ff is None else Flex2Params.from_config(ff)
     law, _ = law_from_config(ctl)
-    driver = driver_from_config(drv)
-    drive = drive_from_config(drv, 2)
+    driver = DriverStep.from_config(drv)   # the driver node's step: its law, then the electrical drive
     Ts = sim["Ts"]
     references = []
 
@@ -104,11 +123,8 @@ def flex2_twin(nodes: list[NodeSpec]):
         fb = law.law(x_ref, rate) if ctl["command"] == "policy" else MotorLaw(current=law.current(x, x_ref))
         current_ff = None if ff is None else feedforward_current(ff_params, ff["feedforward"], x_ref)
         law.integrate(x, x_ref, ctl["Ts"])
-        command = driver.compose(fb, current_ff, drv["Ts"])
-        if drive is None:
-            return command
-        # The armature's mean current over the step, with the motor velocities of the step's state.
-        return MotorLaw(current=drive.run(command.current, x[[5, 7]]).i_mean, current_limit=command.current_limit)
+        # What reaches the motors: the law, or the armature's mean current with the step's motor velocities.
+        return driver.compose(fb, current_ff, x[[5, 7]])[0]
 
     run = run_lockstep(plant_from_config(sim), step_law, Ts, sim["duration"], DivergenceCheck(sim["divergence_limit"]))
     references.append(reference(ref["reference"], len(references) * int(round(Ts * 1e9)) * 1e-9)[0])
@@ -127,7 +143,8 @@ SYSTEM = System(
     twin="arm_bringup.systems.flex2:flex2_twin",
     report="arm_analysis.flex2.report",
     scenarios="arm_bringup",
-    sweeps={"flex2-thesis": "arm_analysis.flex2.study:SWEEP", "flex2-drive": "arm_analysis.flex2.drive_study:SWEEP"},
+    sweeps={"flex2-thesis": "arm_analysis.flex2.study:SWEEP", "flex2-drive": "arm_analysis.flex2.drive_study:SWEEP",
+            "flex2-robustness": "arm_analysis.flex2.robustness:SWEEP"},
     conformance=Conformance("flex2-point", {"duration": 0.2, "command": "zoh", "gains": "dlqr",
                                             "variant": "physical", "feedforward": "physical"},
                             {"Ts": 0.005}),

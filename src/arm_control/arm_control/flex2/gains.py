@@ -13,7 +13,7 @@ from scipy.linalg import expm
 
 from arm_models.flex2 import model as fm
 
-# Chapter 3 of seed 000 (K) and its integral gains on (e1, e3, e5, e7).
+# Chapter 3 of the dissertation (K) and its integral gains on (e1, e3, e5, e7).
 PUBLISHED_K = np.array([
     [-708316.20, -5234.94, 989.1866, 1928.63, -705899.35, 74.669, -1086.83, 0.1509],
     [1036.8334, 1928.90, -707146.83, -3008.18, -989.18, 0.1509, -707630.34, 74.8439]])
@@ -28,7 +28,7 @@ INTEGRATED_STATES = (0, 2, 4, 6)   # e1, e3, e5, e7
 
 
 def chapter3_state_matrix(p: fm.Flex2Params, theta1: float = math.pi / 3, theta2: float = math.pi / 2):
-    """The A matrix of chapter 3 as the published K was computed from it (reconstructed, spec "Controller").
+    """The A matrix of chapter 3 as the published K was computed from it (reconstructed: docs/flex2-model.md, "Gains").
 
     Printed-sign P of the absolute-angle (double pendulum) mass matrix at θ = (π/3, π/2), no gravity or
     Coriolis Jacobian, and motor rows whose k_s entries are missing except the x7 entry of row 8.

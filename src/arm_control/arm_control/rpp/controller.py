@@ -1,4 +1,4 @@
-"""The controllers of the rpp experiment (seed 003, spec ``rpp.md``): one per joint, and the three joints together.
+"""The controllers of the rpp experiment (docs/rpp.md): one per joint, and the three joints together.
 
 The source controls each joint on its own decoupled model, so every joint has its own controller object:
 

@@ -1,4 +1,4 @@
-"""Offline twin of the rpp step experiment (spec ``rpp.md``, "Experiment"): one joint, one controller, plain numpy.
+"""Offline twin of the rpp step experiment (docs/rpp.md): one joint, one controller, plain numpy.
 
 Per sample k (t_k = k dt): read the joint's state and position, compute u_k, hold it over [t_k, t_k + dt)
 with the plant's exact zero-order-hold step — the digital loop the ROS run executes in lockstep. The controllers

@@ -1,4 +1,4 @@
-"""LQR per joint of seed 003 (spec ``rpp.md``): u = −k x on the printed state-space models of section 3.2.
+"""LQR per joint of the rpp paper (docs/rpp.md): u = −k x on the printed state-space models of section 3.2.
 
     J = ∫ (xᵀ Q x + R u²) dt,   k = R⁻¹ Bᵀ P,   Aᵀ P + P A − P B R⁻¹ Bᵀ P + Q = 0
 

@@ -1,4 +1,4 @@
-"""PID forms of seed 003 (spec ``rpp.md``), their conversions, and a discrete PID law.
+"""PID forms of the rpp paper (docs/rpp.md), their conversions, and a discrete PID law.
 
 Every form below is, without a derivative filter, an ideal parallel PID u = kp e + ki ∫e dt + kd ė
 (``PidGains``); the form functions return those gains and, separately, the form's own transfer function
@@ -18,7 +18,7 @@ Series ↔ parallel (textbook forms, Åström & Hägglund 2006), primes on the s
 
     series → parallel (eqs 11-13, eq 11 with its missing parentheses restored):
         K = K' (Ti' + Td')/Ti',   Ti = Ti' + Td',   Td = Ti' Td'/(Ti' + Td')
-    parallel → series, possible only if Ti ≥ 4 Td (the spec's correction of eqs 14-16):
+    parallel → series, possible only if Ti ≥ 4 Td (eqs 14-16, corrected):
         Ti' = Ti/2 (1 + √(1 − 4Td/Ti)),  Td' = Ti/2 (1 − √(1 − 4Td/Ti)),  K' = K/2 (1 + √(1 − 4Td/Ti))
 
 Eqs 14-16 as printed take √((1 − 4Td)/Ti), which is the square root of a negative number for every joint of

@@ -1,6 +1,7 @@
 """Square-path task and redundancy resolution for the planar RRR arm (system ``rrr``), pure numpy/scipy.
 
-Source: seed 002 (UFSCar 2022), sections 2.5, 3 and 4, appendices F-I; spec ``spec/rrr.md``.
+Source: G. C. de Oliveira's final project (UFSCar 2022; docs/sources.md), sections 2.5, 3 and 4, appendices F-I;
+see docs/rrr.md.
 
 Task. The end effector runs the square 1 (1.5, 1.5) → 2 (1.5, 2.0) → 3 (2.0, 2.0) → 4 (2.0, 1.5) → 1, each side in
 T = 0.5 s as a quintic with zero end velocity and acceleration (eqs 36-40):
@@ -457,7 +458,7 @@ TABLE4_CASES = {
     "5c": Table4Case("nonredundant", None, 30.0, ()),
 }
 
-# Published rows visible in the spec: E, max|τ1|, max|τ2|, max|τ3| [N m].
+# The published rows that are not held out (docs/sources.md): E, max|τ1|, max|τ2|, max|τ3| [N m].
 TABLE4_PUBLISHED = {
     "1a": (51.03, 82.63, 32.31, 8.77),
     "2a": (48.63, 50.33, 30.00, 8.71),

@@ -1,4 +1,4 @@
-"""flex2: a 2-DOF arm with flexible joints driven by DC motors (seed 000, section 2.5).
+"""flex2: a 2-DOF arm with flexible joints driven by DC motors (the dissertation's section 2.5).
 
 State x = (θ1, θ̇1, θ2, θ̇2, θM1, θ̇M1, θM2, θ̇M2): link angles (θ2 relative to link 1) and motor angles.
 Input U = (U1, U2): motor currents [A].

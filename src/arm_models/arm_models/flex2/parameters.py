@@ -1,7 +1,7 @@
 """The flex2 model's parameters (Table 2 of the dissertation): declared once for every node that holds the model."""
 from arm_common.parameters import Param
 
-# Table 2 of seed 000: the flex2 model, declared once for every node that holds a model (sim, controllers).
+# Table 2 of the dissertation: the flex2 model, declared once for every node that holds a model (sim, controllers).
 FLEX2_MODEL_PARAMETERS = (
     Param("variant", "str", "published", "flex2 model variant (docs/flex2-model.md)",
           choices=("published", "physical")),

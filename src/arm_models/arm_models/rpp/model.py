@@ -1,8 +1,8 @@
-"""rpp: cylindrical RPP arm, decoupled per-joint plant models and forward kinematics (seed 003, spec ``rpp.md``).
+"""rpp: cylindrical RPP arm, decoupled per-joint plant models and forward kinematics (docs/rpp.md).
 
 Joint 1 is revolute (θ1), joints 2 and 3 are prismatic (d2 vertical, d3 radial). The source controls each joint
 on its own decoupled linear model, u = joint torque/force → joint position. Its coupled dynamics (eqs 6-8) are
-printed with visible errors, so the plant here is the decoupled models, as the spec says.
+printed with visible errors, so the plant here is the decoupled models, the ones the source controls.
 
 The source gives the decoupled models twice, and the two sets do not agree:
 
@@ -27,7 +27,7 @@ So ``RppParams.model`` chooses the set:
 
 - ``"transfer_function"`` (default): each G_i = b/(a2 s² + a1 s + a0) as x = (q, q̇),
   q̈ = (b u − a1 q̇ − a0 q)/a2. Default because it is physically a joint (position and velocity, what
-  /joint_states carries), the spec lists it first, and two of the three controllers (both PID forms) were tuned
+  /joint_states carries), the source gives it first, and two of the three controllers (both PID forms) were tuned
   on it.
 - ``"printed_state_space"``: section 3.2's A, B as printed, the model the published LQR gains belong to.
 

@@ -1,6 +1,7 @@
 """Planar RRR arm (system ``rrr``): kinematics and rigid-body dynamics, pure numpy.
 
-Source: seed 002 (UFSCar 2022), sections 2.4-2.5 and appendix F; spec ``spec/rrr.md``.
+Source: G. C. de Oliveira's final project (UFSCar 2022; docs/sources.md), sections 2.4-2.5 and appendix F;
+see docs/rrr.md.
 
 Joints q = (θ1, θ2, θ3) are relative angles, each link i a bar of length l_i, thickness b, mass m_i, centre of
 mass at lc_i = l_i/2 and inertia I_i = m_i (l_i² + b²)/12 (eq 33). Gravity g acts along −y. With

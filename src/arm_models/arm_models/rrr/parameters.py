@@ -8,7 +8,7 @@ from arm_models.rrr.model import DEFAULT_PARAMS, RrrParams, RrrPlant
 JOINT_NAMES = RrrPlant.joint_names
 MOTOR_NAMES = ("motor1", "motor2", "motor3")
 
-# Table 2 of seed 002, declared once for every node that holds a model of the arm (sim, planner, controller).
+# Table 2 of the rrr source, declared once for every node that holds a model of the arm (sim, planner, controller).
 RRR_MODEL_PARAMETERS = (
     Param("lengths", "float_array", list(DEFAULT_PARAMS.lengths), "link lengths l_i", "m", min=1e-3, max=100.0,
           length=3),

@@ -1,0 +1,291 @@
+"""`arm sweep flex2-robustness --samples N [--seed S]`: the three flex2 controllers on plants that are not the model.
+
+Each sample draws the plant's spring stiffness k_s, motor inertia J, link masses m1, m2, link lengths L1, L2
+(the links' inertia is m·L² for these point masses) and motor constant k_t independently and log-normally
+around the run's nominal values (Table 2 unless `--set` changes them): median = the nominal value, σ of its
+logarithm = `spread` (default 0.1, so 68 % of the draws lie within about ±10 %). Every controller meets the
+same plants. The drawn values reach the sim alone (`plant.<name>` settings): the controllers, their gains and
+the feedforward keep the nominal model. Base case: flex2-point as published (Table 3's case, policy mode),
+plus one nominal run per controller.
+
+The summary gives, per controller, the distribution of Table 3's statistic (largest signed error over
+[15, 20] s) and of the peak motor current, the fraction of unstable runs (diverged: exit 3), and the
+parameters ranked by Spearman's rank correlation with |e1| and |e5| over the stable runs.
+Settings (`--set`): samples, seed, spread, controllers=pd,pd_ff,pid_ff; anything else passes to every run.
+"""
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from arm_analysis.flex2.analysis import POSITION_ERRORS
+from arm_analysis.flex2.published import TABLE3
+from arm_analysis.study import SweepRun
+from arm_models.flex2.parameters import FLEX2_MODEL_PARAMETERS
+
+CONTROLLERS = ("pd", "pd_ff", "pid_ff")
+PERTURBED = ("k_s", "J", "m1", "m2", "L1", "L2", "k_t")
+PLANT = "plant."
+STUDY_KEYS = ("samples", "seed", "spread", "controllers")
+DEFAULT_SAMPLES, DEFAULT_SEED, DEFAULT_SPREAD = 12, 0, 0.1
+PERCENTILES = (5, 25, 50, 75, 95)
+SENSITIVITY_ERRORS = ("e1", "e5")
+EXIT_DIVERGED = 3
+SIGNIFICANT = 6   # digits kept of a drawn value: readable settings, far below any effect
+
+
+def nominal(sets: dict) -> dict:
+    defaults = {p.name: p.default for p in FLEX2_MODEL_PARAMETERS}
+    return {name: float(sets.get(name, defaults[name])) for name in PERTURBED}
+
+
+def draw_plants(samples: int, seed: int, spread: float, centre: dict) -> list[dict]:
+    """`samples` plants, each {parameter: value}: log-normal, median `centre`, σ(ln) = `spread`."""
+    rng = np.random.default_rng(seed)
+    z = rng.standard_normal((samples, len(PERTURBED)))
+    return [{name: float(f"{centre[name] * math.exp(spread * z[i, j]):.{SIGNIFICANT}g}")
+             for j, name in enumerate(PERTURBED)} for i in range(samples)]
+
+
+def _controllers(sets: dict) -> tuple:
+    chosen = tuple(c for c in str(sets.get("controllers", ",".join(CONTROLLERS))).split(",") if c)
+    unknown = [c for c in chosen if c not in CONTROLLERS]
+    if unknown or not chosen:
+        raise ValueError(f"controllers={sets.get('controllers')!r}: a comma list of {', '.join(CONTROLLERS)}")
+    return chosen
+
+
+def run_name(sample: int | None, controller: str) -> str:
+    return f"nominal_{controller}" if sample is None else f"s{sample:03d}_{controller}"
+
+
+class Flex2Robustness:
+    options = ("samples", "seed")   # the `arm sweep` flags this study takes
+
+    def runs(self, sets: dict) -> list[SweepRun]:
+        samples = int(sets.get("samples", DEFAULT_SAMPLES))
+        spread = float(sets.get("spread", DEFAULT_SPREAD))
+        if samples < 1 or not spread >= 0:
+            raise ValueError(f"samples={samples}, spread={spread}: need samples ≥ 1 and spread ≥ 0")
+        common = {k: v for k, v in sets.items() if k not in STUDY_KEYS}
+        common.setdefault("compose", True)
+        plants = draw_plants(samples, int(sets.get("seed", DEFAULT_SEED)), spread, nominal(common))
+        runs = []
+        for sample, plant in [(None, {})] + list(enumerate(plants, start=1)):
+            for controller in _controllers(sets):
+                runs.append(SweepRun(run_name(sample, controller), "flex2-point",
+                                     {**common, "controller": controller,
+                                      **{PLANT + k: v for k, v in plant.items()}}))
+        return runs
+
+    def summarize(self, reports: dict, failures: dict, out_dir: Path, sets: dict | None = None) -> str:
+        sets = sets or {}
+        table = study_table(reports, failures, _controllers(sets), nominal(sets))
+        (out_dir / "robustness.json").write_text(json.dumps(_strict(table), indent=2, allow_nan=False))
+        figure = plot(table, out_dir)
+        return markdown(table, sets, figure)
+
+
+SWEEP = Flex2Robustness()
+
+
+# -- the numbers ------------------------------------------------------------------------------------------
+def _exit_code(name: str, report: dict | None, failures: dict) -> int | None:
+    mark = (report or {}).get("sweep_run", {})
+    if mark.get("exit_code") is not None:
+        return int(mark["exit_code"])
+    found = re.match(r"exit (-?\d+)", failures.get(name, ""))
+    if found:
+        return int(found.group(1))
+    return 0 if report is not None else None
+
+
+def peak_current(report: dict, plant_k_t: float) -> float:
+    """The larger motor's peak |U| [A]. The analysis divides the recorded motor torque k_t·U by the controller's
+    k_t (the run's `k_t` setting); the motor's torque constant is the plant's, so the current is rescaled."""
+    k_t_used = float(report["settings"].get("k_t", 0.8))
+    return max(report["currents"]["peak_abs_A"]) * k_t_used / plant_k_t
+
+
+def _parse(name: str):
+    """(sample or None, controller) of a run name."""
+    head, _, controller = name.partition("_")
+    return (None if head == "nominal" else int(head[1:])), controller
+
+
+def study_table(reports: dict, failures: dict, controllers=CONTROLLERS, centre: dict | None = None) -> dict:
+    """controller -> {nominal, runs: [{sample, plant, errors, peak_current_A, diverged}], stats, unstable,
+    failed, sensitivity}. Failed runs that did not diverge (no outcome of the plant) are counted apart."""
+    centre = centre or nominal({})
+    out = {}
+    for controller in controllers:
+        cell = {"nominal": None, "runs": [], "failed": []}
+        names = sorted(n for n in set(reports) | set(failures) if _parse(n)[1] == controller)
+        for name in names:
+            sample, _ = _parse(name)
+            report = reports.get(name)
+            code = _exit_code(name, report, failures)
+            diverged = code == EXIT_DIVERGED or (report or {}).get("sim_exit_code") == EXIT_DIVERGED
+            if not diverged and (report is None or name in failures):
+                cell["failed"].append({"run": name, "reason": failures.get(name, "no report")})
+                continue
+            settings = (report or {}).get("settings", {})
+            plant = {k: float(settings.get(PLANT + k, centre[k])) for k in PERTURBED}
+            row = {"run": name, "sample": sample, "plant": plant, "diverged": diverged,
+                   "errors": None if diverged else {e: report["errors"][e]["signed"] for e in POSITION_ERRORS},
+                   "peak_current_A": None if diverged else peak_current(report, plant["k_t"])}
+            if sample is None:
+                cell["nominal"] = row
+            else:
+                cell["runs"].append(row)
+        stable = [r for r in cell["runs"] if not r["diverged"]]
+        n = len(cell["runs"])
+        cell["unstable"] = {"diverged": n - len(stable), "of": n,
+                            "fraction": (n - len(stable)) / n if n else math.nan}
+        cell["stats"] = {e: percentiles([r["errors"][e] for r in stable]) for e in POSITION_ERRORS}
+        cell["stats"]["peak_current_A"] = percentiles([r["peak_current_A"] for r in stable])
+        cell["sensitivity"] = sensitivity(stable)
+        out[controller] = cell
+    return out
+
+
+def percentiles(values: list[float]) -> dict:
+    if not values:
+        return {"n": 0}
+    v = np.asarray(values, dtype=float)
+    return {"n": int(v.size), "min": float(v.min()), "max": float(v.max()),
+            **{f"p{q}": float(np.percentile(v, q)) for q in PERCENTILES}}
+
+
+def sensitivity(stable: list[dict]) -> dict:
+    """{parameter: {e: Spearman ρ of the parameter with |e|}} and the ranking by the mean of the finite |ρ|
+    (NaN: too few runs, or a constant column)."""
+    from scipy.stats import spearmanr
+    rho: dict = {}
+    for name in PERTURBED:
+        x = [r["plant"][name] for r in stable]
+        rho[name] = {}
+        for e in SENSITIVITY_ERRORS:
+            y = [abs(r["errors"][e]) for r in stable]
+            if len(x) < 3 or len(set(x)) < 2 or len(set(y)) < 2:
+                rho[name][e] = math.nan
+            else:
+                rho[name][e] = float(spearmanr(x, y).statistic)
+    finite = {n: [abs(v) for v in rho[n].values() if math.isfinite(v)] for n in PERTURBED}
+    score = {n: float(np.mean(v)) if v else math.nan for n, v in finite.items()}
+    ranking = sorted((n for n in PERTURBED if math.isfinite(score[n])), key=lambda n: -score[n])
+    return {"rho": rho, "mean_abs_rho": score, "ranking": ranking}
+
+
+def _strict(value):
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _strict(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_strict(v) for v in value]
+    return value
+
+
+# -- the summary ------------------------------------------------------------------------------------------
+def _g(v, fmt=".4g") -> str:
+    return "–" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, fmt)
+
+
+def markdown(table: dict, sets: dict, figure: Path | None) -> str:
+    spread = float(sets.get("spread", DEFAULT_SPREAD))
+    centre = nominal(sets)
+    lines = ["# flex2: robustness of the three controllers to plant-model mismatch", "",
+             f"Plant parameters drawn independently, log-normal around the nominal values with σ(ln) = {spread:g} "
+             f"(median = nominal; 68 % of draws within ×/÷ {math.exp(spread):.3f}): "
+             + ", ".join(f"{k} = {centre[k]:g}" for k in PERTURBED)
+             + f". Seed {int(sets.get('seed', DEFAULT_SEED))}. The controllers keep the nominal model; the same "
+             "plants meet every controller. Statistic: Table 3's, the largest signed error over the window "
+             "(e = x − x̃); peak current: the larger motor's peak |U|.", ""]
+    for controller, cell in table.items():
+        u = cell["unstable"]
+        lines += [f"## {controller}", "",
+                  f"Unstable (diverged, exit 3): {u['diverged']} of {u['of']} perturbed plants"
+                  + (f" ({100 * u['fraction']:.1f} %)" if u["of"] else "")
+                  + (f"; failed for other reasons (not counted): {', '.join(f['run'] for f in cell['failed'])}"
+                     if cell["failed"] else "") + ".", "",
+                  *_diverged_lines(cell, centre),
+                  "| statistic | nominal | published (Table 3) | n | min | " + " | ".join(f"p{q}" for q in PERCENTILES)
+                  + " | max |", "|---" * (5 + len(PERCENTILES) + 1) + "|"]
+        nom = cell["nominal"]
+        for key in (*POSITION_ERRORS, "peak_current_A"):
+            s = cell["stats"][key]
+            nominal_value = None if nom is None or nom["diverged"] else (
+                nom["peak_current_A"] if key == "peak_current_A" else nom["errors"][key])
+            published = TABLE3.get(controller, {}).get(key) if key in POSITION_ERRORS else None
+            lines.append(f"| {key} | {_g(nominal_value)} | {_g(published)} | {s['n']} | {_g(s.get('min'))} | "
+                         + " | ".join(_g(s.get(f"p{q}")) for q in PERCENTILES) + f" | {_g(s.get('max'))} |")
+        sens = cell["sensitivity"]
+        lines += ["", "Sensitivity (Spearman ρ of the drawn value with |e|, stable runs; ranked by mean |ρ|):", "",
+                  "| rank | parameter | " + " | ".join(f"ρ with \\|{e}\\|" for e in SENSITIVITY_ERRORS) + " |",
+                  "|---" * (2 + len(SENSITIVITY_ERRORS)) + "|"]
+        order = sens["ranking"] + [n for n in PERTURBED if n not in sens["ranking"]]
+        for rank, name in enumerate(order, start=1):
+            lines.append(f"| {rank if name in sens['ranking'] else '–'} | {name} | "
+                         + " | ".join(f"{_g(sens['rho'][name][e], '+.2f')}" for e in SENSITIVITY_ERRORS) + " |")
+        lines.append("")
+    ranked = _overall_ranking(table)
+    if ranked:
+        lines += ["Across the controllers, the parameters that matter most (mean |ρ|): "
+                  + ", ".join(f"{n} ({s:.2f})" for n, s in ranked) + ".", ""]
+    if figure is not None:
+        lines += [f"![distributions]({figure.name})", ""]
+    return "\n".join(lines)
+
+
+def _diverged_lines(cell: dict, centre: dict) -> list[str]:
+    """The plants that diverged, each parameter as its deviation from nominal."""
+    rows = [r for r in cell["runs"] if r["diverged"]]
+    return [f"- {r['run']} diverged: " + ", ".join(f"{k} {100 * (r['plant'][k] / centre[k] - 1):+.0f} %"
+                                                   for k in PERTURBED) for r in rows] + ([""] if rows else [])
+
+
+def _overall_ranking(table: dict) -> list[tuple[str, float]]:
+    scores = {n: [c["sensitivity"]["mean_abs_rho"][n] for c in table.values()
+                  if math.isfinite(c["sensitivity"]["mean_abs_rho"][n])] for n in PERTURBED}
+    ranked = [(n, float(np.mean(v))) for n, v in scores.items() if v]
+    return sorted(ranked, key=lambda item: -item[1])
+
+
+def plot(table: dict, out_dir: Path) -> Path | None:
+    """Box plots per controller: e1, e3, e5, e7 and the peak current over the stable runs; the nominal run a
+    cross."""
+    if not any(any(not r["diverged"] for r in c["runs"]) for c in table.values()):
+        return None
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    keys = (*POSITION_ERRORS, "peak_current_A")
+    fig, axes = plt.subplots(1, len(keys), figsize=(3.2 * len(keys), 4))
+    controllers = list(table)
+    for ax, key in zip(axes, keys):
+        data = []
+        for c in controllers:
+            stable = [r for r in table[c]["runs"] if not r["diverged"]]
+            data.append([r["peak_current_A"] if key == "peak_current_A" else r["errors"][key] for r in stable])
+        ax.boxplot(data, showfliers=True)
+        ax.set_xticks(range(1, len(controllers) + 1), controllers)
+        for i, c in enumerate(controllers, start=1):
+            nom = table[c]["nominal"]
+            if nom is not None and not nom["diverged"]:
+                ax.plot(i, nom["peak_current_A"] if key == "peak_current_A" else nom["errors"][key], "x",
+                        color="red", label="_nolegend_" if ax.get_legend_handles_labels()[1] else "nominal")
+        ax.set_title(key + (" [A]" if key == "peak_current_A" else " [rad]"))
+        ax.grid(True, alpha=0.3)
+    if axes[0].get_legend_handles_labels()[1]:
+        axes[0].legend()
+    fig.suptitle("flex2 robustness: window statistic and peak current over the drawn plants")
+    path = out_dir / "robustness.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path

@@ -1,0 +1,87 @@
+"""The `arm` command's error boundary: every failure is one short line, never a traceback.
+
+Exit codes (the README lists them):
+  0 done · 1 internal error (its traceback goes to a log file whose path is printed) · 2 bad input (a setting, a
+  file, a path) · 3 the run diverged · 4 a node failed or stopped answering · 5 a recording fault (the disk,
+  the recorder) · 130 interrupted (SIGINT or SIGTERM)
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+import traceback
+from pathlib import Path
+
+EXIT_INTERNAL = 1
+EXIT_BAD_INPUT = 2
+EXIT_DIVERGED = 3
+EXIT_NODE_FAILED = 4
+EXIT_RECORDING = 5
+EXIT_INTERRUPTED = 130
+
+
+class ArmError(Exception):
+    """A failure the user can act on: `message` says what and what to do; `exit_code` is one of the above."""
+
+    def __init__(self, message: str, exit_code: int = EXIT_BAD_INPUT):
+        super().__init__(message)
+        self.exit_code = exit_code
+
+
+class RecordingUnreadable(ArmError):
+    """A path that holds no readable recording: not MCAP, empty, or a folder without one (exit 2)."""
+
+
+def log_dir() -> Path:
+    return Path(os.environ.get("ARM_LOG_DIR", Path.home() / ".cache" / "arm" / "logs"))
+
+
+def write_traceback(command: str) -> Path | None:
+    """The current exception's traceback in a log file of its own; None when no log can be written."""
+    try:
+        directory = log_dir()
+        directory.mkdir(parents=True, exist_ok=True)
+        path = directory / f"arm-{command}-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}.log"
+        path.write_text(f"arm {' '.join(sys.argv[1:])}\n\n{traceback.format_exc()}")
+        return path
+    except OSError:
+        return None
+
+
+def describe_os_error(err: OSError) -> str:
+    where = f" {err.filename}" if err.filename else ""
+    return f"{err.strerror or err}:{where}" if err.strerror else str(err)
+
+
+def _unreadable_recording_errors() -> list[type]:
+    """The MCAP reader's own errors (a corrupt file): bad input, not an internal error."""
+    try:
+        from mcap.exceptions import McapError
+        return [McapError]
+    except ImportError:
+        return []
+
+
+def run_guarded(command: str, func) -> int:
+    """Run `func()` (an `arm` subcommand) and turn any exception into one line on stderr and an exit code."""
+    try:
+        return func()
+    except KeyboardInterrupt:
+        print(f"arm {command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except ArmError as err:
+        print(f"arm {command}: error: {err}", file=sys.stderr)
+        return err.exit_code
+    except tuple(_unreadable_recording_errors()) as err:
+        print(f"arm {command}: error: the recording cannot be read: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as err:
+        code = EXIT_RECORDING if getattr(err, "errno", None) == 28 else EXIT_BAD_INPUT   # ENOSPC
+        print(f"arm {command}: error: {describe_os_error(err)}", file=sys.stderr)
+        return code
+    except Exception as err:  # the boundary: whatever it is, the user sees one line and where the details are
+        log = write_traceback(command)
+        where = f"; the traceback is in {log}" if log else ""
+        print(f"arm {command}: internal error: {type(err).__name__}: {err}{where}", file=sys.stderr)
+        return EXIT_INTERNAL

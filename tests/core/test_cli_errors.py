@@ -1,0 +1,96 @@
+"""Every failure of an `arm` command is one short line and a documented exit code, never a traceback."""
+import subprocess
+import sys
+
+import pytest
+
+from arm_common.errors import EXIT_BAD_INPUT, EXIT_INTERNAL, ArmError, run_guarded
+
+
+def arm(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "arm_bringup.cli", *args], capture_output=True, text=True,
+                          timeout=120, cwd=cwd)
+
+
+def assert_one_line_error(proc, code, *words):
+    assert proc.returncode == code, proc.stderr
+    assert "Traceback" not in proc.stderr + proc.stdout
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, proc.stderr
+    for word in words:
+        assert word in lines[0]
+
+
+@pytest.fixture
+def bad_inputs(tmp_path):
+    (tmp_path / "not.mcap").write_text("hello, not a recording\n")
+    (tmp_path / "empty.mcap").write_bytes(b"")
+    (tmp_path / "no_mcap").mkdir()
+    return tmp_path
+
+
+@pytest.mark.parametrize("command", ["analyze", "reindex"])
+@pytest.mark.parametrize("name, words", [("not.mcap", ("not.mcap", "is not an MCAP file")),
+                                         ("empty.mcap", ("empty.mcap", "is empty")),
+                                         ("no_mcap", ("no_mcap", "holds no .mcap")),
+                                         ("missing", ("missing", "no recording at"))])
+def test_a_path_without_a_recording_is_refused_in_one_line(bad_inputs, command, name, words):
+    proc = arm(command, str(bad_inputs / name))
+    assert_one_line_error(proc, EXIT_BAD_INPUT, f"arm {command}: error:", *words)
+
+
+def test_an_unknown_scenario_and_a_bad_setting_name_what_to_change(tmp_path):
+    assert_one_line_error(arm("run", "no-such-scenario"), EXIT_BAD_INPUT, "no-such-scenario", "arm list")
+    assert_one_line_error(arm("run", "flex2-point", "--set", "Ts=-1", "--out", str(tmp_path / "x")),
+                          EXIT_BAD_INPUT, "'Ts'", "-1")
+    assert not (tmp_path / "x").exists()
+
+
+def test_an_unwritable_out_is_one_line(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    proc = arm("run", "flex2-point", "--set", "duration=0.01", "--out", str(blocker / "run"))
+    assert proc.returncode == EXIT_BAD_INPUT
+    assert "Traceback" not in proc.stderr and str(blocker) in proc.stderr
+
+
+def test_the_boundary_logs_an_internal_error_and_names_the_log(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("ARM_LOG_DIR", str(tmp_path))
+
+    def broken():
+        raise KeyError("a bug")
+    assert run_guarded("run", broken) == EXIT_INTERNAL
+    line = capsys.readouterr().err.strip()
+    assert line.startswith("arm run: internal error: KeyError") and "\n" not in line
+    log = next(tmp_path.glob("arm-run-*.log"))
+    assert str(log) in line and "Traceback" in log.read_text() and "a bug" in log.read_text()
+
+
+def test_an_arm_error_keeps_its_exit_code(capsys):
+    def refused():
+        raise ArmError("setting 'x' = 1 is invalid", exit_code=4)
+    assert run_guarded("run", refused) == 4
+    assert capsys.readouterr().err == "arm run: error: setting 'x' = 1 is invalid\n"
+
+
+def test_help_lists_every_subcommand():
+    out = arm("--help").stdout
+    for command in ("run", "watch", "analyze", "sweep", "bench", "reindex", "list"):
+        assert f"    {command} " in out or f"    {command}\n" in out, command
+
+
+def test_analyze_writes_a_folder_of_its_own_and_never_over_the_runs_report(tmp_path):
+    import json
+    from test_analysis_load import write_bag
+    bag = write_bag(tmp_path / "run")
+    (bag / "report.json").write_text('{"written by": "arm run"}')
+    first = arm("analyze", str(bag), "--json", "--no-plots")
+    assert first.returncode == 0, first.stderr
+    assert json.loads((bag / "report.json").read_text()) == {"written by": "arm run"}
+    folders = sorted(bag.glob("analysis_*"))
+    assert len(folders) == 1 and (folders[0] / "report.json").is_file() and (folders[0] / "report.md").is_file()
+    report = json.loads(first.stdout)   # strict JSON: json.loads refuses nothing, so check the writer's note
+    assert json.loads(folders[0].joinpath("report.json").read_text()) == report
+    assert "NaN" not in first.stdout and "Infinity" not in first.stdout
+    again = arm("analyze", str(bag), "--no-plots", "--out", str(folders[0]))
+    assert_one_line_error(again, EXIT_BAD_INPUT, "exists already")

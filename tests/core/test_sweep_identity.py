@@ -1,0 +1,63 @@
+"""What identifies a sweep's run (its hash), what counts as done, and the strict summary JSON (no cluster here)."""
+import json
+import math
+
+import pytest
+
+from arm_analysis.study import SweepRun
+from arm_bringup import sweep
+from arm_common import scenarios
+
+
+@pytest.mark.parametrize("value", [1e-05, 0.1, 2.5e-4, 1e20, -3.0, math.inf, True, False, 7, "pd_ff", "3", "1.0",
+                                   "true", "it's"])
+def test_every_setting_reaches_arm_run_as_itself(value):
+    text = sweep.set_text("k", value)
+    assert scenarios.parse_value(text) == value and type(scenarios.parse_value(text)) is type(value)
+
+
+def test_a_setting_that_would_not_survive_the_command_line_is_refused():
+    with pytest.raises(ValueError, match="does not survive"):
+        sweep.set_text("weights", (1.0, 2.0))   # a tuple reads back as the string "(1.0, 2.0)"
+
+
+def test_the_hash_follows_the_resolved_settings_and_the_code():
+    run = SweepRun("a", "flex2-point", {"controller": "pd", "duration": 0.3})
+    same = SweepRun("other name", "flex2-point", {"duration": 0.3, "controller": "pd"})
+    default = SweepRun("a", "flex2-point", {"controller": "pd", "duration": 0.3, "Ts": 0.001})   # the file's Ts
+    assert sweep.run_hash(run, "v1") == sweep.run_hash(same, "v1") == sweep.run_hash(default, "v1")
+    assert sweep.run_hash(run, "v1") != sweep.run_hash(run, "v2")
+    assert sweep.run_hash(run, "v1") != sweep.run_hash(SweepRun("a", "flex2-point", {"controller": "pd_ff",
+                                                                                     "duration": 0.3}), "v1")
+
+
+def test_the_code_version_is_a_hash_of_the_installed_sources():
+    version = sweep.code_version()
+    assert version.startswith("src-") and version == sweep.code_version()
+
+
+def _write(results, name, mark):
+    (results / name).mkdir(parents=True)
+    (results / name / "report.json").write_text(json.dumps({"errors": {}, "sweep_run": mark}))
+
+
+def test_only_a_final_outcome_of_the_same_hash_counts_as_done(tmp_path):
+    _write(tmp_path, "ok", {"run_hash": "h", "status": "complete", "exit_code": 0})
+    _write(tmp_path, "diverged", {"run_hash": "h", "status": "failed", "exit_code": 3})
+    _write(tmp_path, "silent", {"run_hash": "h", "status": "failed", "exit_code": 4})
+    _write(tmp_path, "stopped", {"run_hash": "h", "status": "interrupted", "exit_code": 130})
+    _write(tmp_path, "old", {"run_hash": "other", "status": "complete", "exit_code": 0})
+    done = {n for n in ("ok", "diverged", "silent", "stopped", "old", "missing")
+            if sweep.complete_report(tmp_path, n, "h") is not None}
+    assert done == {"ok", "diverged"}
+
+
+def test_the_summary_json_is_strict():
+    data = sweep._sanitize({"a": math.nan, "b": [math.inf, 1.5], "c": {"d": -math.inf}})
+    assert json.dumps(data, allow_nan=False) == '{"a": null, "b": [null, 1.5], "c": {"d": null}}'
+
+
+def test_a_flag_the_study_does_not_take_is_refused(capsys):
+    from arm_bringup.cli import main
+    assert main(["sweep", "rpp-compare", "--samples", "3", "--out", "/nonexistent/never"]) == 2
+    assert "takes no --samples" in capsys.readouterr().err
