@@ -23,6 +23,7 @@ from arm_common.scenarios import load
 
 ROTATING = ((1.0, 0.05), (1.0, 0.10), (0.1, 0.10), (0.1, 0.05))
 POSITION = ("e1", "e3", "e5", "e7")
+ERROR_BOUND = 1.0     # rad after 5 s: an unstable reading (its angles wind round instead of passing 1e4)
 
 
 def case_settings(case: str, controller: str) -> dict:
@@ -35,7 +36,7 @@ def case_settings(case: str, controller: str) -> dict:
 def one_run(job):
     reading_name, case, controller = job
     reading = ir.BY_NAME[reading_name]
-    run = ir.run_reading(reading, case_settings(case, controller))
+    run = ir.run_reading(reading, case_settings(case, controller), error_bound=ERROR_BOUND)
     if run.diverged_at is not None:
         return job, {"diverged_at": run.diverged_at}
     tables = {s: run.table(s) for s in ir.STATISTICS}
@@ -70,7 +71,7 @@ def law_table(results, readings, cases) -> str:
                 cells += ["-"] * (4 if c == "point" else 1)
                 continue
             if res["diverged_at"] is not None:
-                cells += [f"div {res['diverged_at']:.3g} s"] * (4 if c == "point" else 1)
+                cells += [f"unstable {res['diverged_at']:.3g} s"] * (4 if c == "point" else 1)
                 continue
             t = res["tables"]["max_abs"]
             if c == "point":

@@ -111,3 +111,11 @@ def test_window_statistics():
     assert (v["max"]["e1"], v["min"]["e5"], v["final"]["e5"]) == (4, -4, -1)
     assert v["mean"]["e5"] == pytest.approx(-2.0)
     assert v["at_largest_norm"]["e1"] == -5 and v["at_largest_norm"]["e5"] == -1
+
+
+def test_an_error_bound_ends_only_a_run_that_has_left_the_reference_after_its_transient():
+    bound = ir.ErrorBound(ir.DivergenceCheck(1e4), "point", 1.0, bound=1.0, after=5.0)
+    far = np.zeros(8)                                           # 1.57 rad from x̃3 = π/2
+    assert [bound.diverged(far) for _ in range(6)] == [False] * 5 + [True]
+    near, _ = reference("point", 0.0)
+    assert not bound.diverged(near)

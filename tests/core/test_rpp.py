@@ -11,7 +11,7 @@ from arm_control.rpp.pid_forms import (
     printed_parallel_tf, printed_parallel_to_series, printed_series_gains, printed_series_tf,
     series_to_parallel, textbook_parallel_gains, textbook_parallel_tf, textbook_series_gains,
     textbook_series_tf)
-from arm_control.rpp.experiment import PID_FORM_OF, make_law, simulate_step
+from arm_analysis.rpp.experiment import PID_FORM_OF, make_law, simulate_step
 from arm_control.rpp.lqr import (
     PUBLISHED_GAINS, equilibrium, implied_control_weight, lqr_gain, printed_weights, published_tracker,
     relative_gain_error, reproducing_weights)

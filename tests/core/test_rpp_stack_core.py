@@ -13,7 +13,7 @@ from arm_analysis.rpp.report import RppRecording, analyse, joint_step, markdown
 from arm_common.motor_law import MotorLaw
 from arm_common.parameters import ParameterError
 from arm_control.rpp.controller import CONTROLLERS, DESIGN_MODEL, RppController, check_model
-from arm_control.rpp.experiment import simulate_step
+from arm_analysis.rpp.experiment import simulate_step
 from arm_control.rpp.lqr import PUBLISHED_GAINS
 from arm_analysis.step_metrics import step_metrics
 from arm_motor_drive.driver import CurrentDriver, DriverConfig

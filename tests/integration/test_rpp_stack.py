@@ -6,7 +6,7 @@ import numpy as np
 
 from arm_recording.bag_reader import joint_state_arrays, read_bag
 from arm_analysis.rpp.report import load_recording
-from arm_control.rpp.experiment import simulate_step
+from arm_analysis.rpp.experiment import simulate_step
 from arm_control.rpp.lqr import PUBLISHED_GAINS
 from arm_models.rpp.model import JOINT_NAMES
 

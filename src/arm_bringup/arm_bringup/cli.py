@@ -90,13 +90,25 @@ def analyse_and_write(path: Path, window=None, plots=True, system_name: str | No
     return module.analyse_recording(rec, window, plots, out), module
 
 
+def chosen_domain() -> int | None:
+    """The user's ROS_DOMAIN_ID (ARM_ROS_DOMAIN_ID first), so that `ros2 topic echo` in their shell sees the
+    run; None: pick a free one."""
+    name = "ARM_ROS_DOMAIN_ID" if os.environ.get("ARM_ROS_DOMAIN_ID") else "ROS_DOMAIN_ID"
+    text = os.environ.get(name, "").strip()
+    if not text:
+        return None
+    if not text.isdigit() or not 0 <= int(text) <= 232:
+        raise ArmError(f"environment variable {name} = {text!r} is invalid: allowed an integer in [0, 232]")
+    return int(text)
+
+
 def cmd_run(args) -> int:
     try:
         scn = scenarios.load(args.scenario).with_overrides(scenarios.parse_sets(args.set or []))
         nodes = system.resolve(scn.system, scn.settings)
     except (ValueError, FileNotFoundError, ParameterError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        raise ArmError(str(err)) from err
+    domain = chosen_domain()
     out = Path(args.out) if args.out else default_out(scn)
     out.parent.mkdir(parents=True, exist_ok=True)
     run_info = {"scenario": scn.name, "system": scn.system, "settings": scn.settings,
@@ -107,14 +119,17 @@ def cmd_run(args) -> int:
     bar = ProgressBar()
     watchers = []
 
-    def start_watch(domain):
-        from arm_bringup.watch import Watcher
-        watchers.append(Watcher(domain).start())
+    def on_domain(domain):
+        print(f"ROS_DOMAIN_ID={domain}: watch it from another shell with `ROS_DOMAIN_ID={domain} "
+              f"ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ros2 topic echo /joint_states` or `arm watch --domain "
+              f"{domain}`", file=sys.stderr, flush=True)
+        if args.watch:
+            from arm_bringup.watch import Watcher
+            watchers.append(Watcher(domain).start())
     try:
         layout = layout_setting(scn.settings)
-        domain = int(os.environ["ARM_ROS_DOMAIN_ID"]) if os.environ.get("ARM_ROS_DOMAIN_ID") else None
-        result = launch(nodes, out, run_info, progress=None if args.watch else bar, layout=layout, domain=domain,
-                        on_domain=start_watch if args.watch else None)
+        result = launch(nodes, out, run_info, progress=None if args.watch else bar, layout=layout,
+                        domain=domain, on_domain=on_domain)
     except LaunchError as err:
         bar.close()
         print(f"error: {err}", file=sys.stderr)
@@ -125,8 +140,9 @@ def cmd_run(args) -> int:
     bar.close(completed=result.exit_code == 0)
     print(f"stack: {result.message} (exit {result.exit_code}, ROS_DOMAIN_ID={result.domain}, "
           f"{result.wall_s:.1f} s)", file=sys.stderr)
-    if not (out / "metadata.yaml").exists():
-        print(f"error: no recording was written; node logs in {out.parent}", file=sys.stderr)
+    if not (out / "metadata.yaml").exists() or result.exit_code == 2:
+        # A node refused its parameters: nothing ran, so there is nothing to analyse.
+        print(f"no step was recorded; node logs in {out / 'run' / 'logs'}", file=sys.stderr)
         return result.exit_code or 1
     print(f"analysing the recording {out}...", file=sys.stderr, flush=True)
     rep, module = analyse_and_write(out, plots=not args.no_plots, system_name=scn.system)
@@ -165,6 +181,10 @@ def cmd_reindex(args) -> int:
 
 
 def cmd_list(args) -> int:
+    print("systems (the arm.systems entry points):")
+    for s in system.registry().values():
+        print(f"  {s.name:8s} {s.description}")
+    print("\nscenarios (arm run NAME; every setting: docs/parameters.md):")
     for scn in scenarios.available():
         keys = ", ".join(f"{k}={v}" for k, v in scn.settings.items())
         print(f"{scn.name:18s} {scn.description}\n{'':18s} settings: {keys}")

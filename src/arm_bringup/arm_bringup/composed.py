@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
-import time
 import sys
 
 import rclpy
@@ -101,7 +101,7 @@ def run(manifest: list[dict]) -> int:
         sim, recorder = nodes.get("sim"), nodes.get("recorder")
         lead = sim or recorder
         signals.spin_until(executor, lead.finished if lead is not None else Future())
-        code = (EXIT_INTERRUPTED if signals else sim.exit_code) if sim is not None else 0
+        code = (sim.exit_code if sim.done else EXIT_INTERRUPTED) if sim is not None else 0
         if recorder is not None:
             _drain(executor, nodes, signals)
             if sim is None:
@@ -113,17 +113,13 @@ def run(manifest: list[dict]) -> int:
     finally:
         for node in nodes.values():
             # As in a process of its own; the recorder always closes its bag.
-            t = time.time()
             if node.done or node is nodes.get("recorder"):
                 node.close()
-            t1 = time.time()
             executor.remove_node(node)
             node.destroy_node()
-            print(f"DBG {node.get_name() if False else ''} close {t1-t:.3f} destroy {time.time()-t1:.3f}", file=sys.stderr, flush=True)
-        t = time.time()
         executor.shutdown()
         rclpy.try_shutdown()
-        print(f"DBG shutdown {time.time()-t:.3f} at {time.time():.3f}", file=sys.stderr, flush=True)
+        rclpy.get_default_context().destroy()    # the DDS participant goes now: its peers see it leave
 
 
 def main(argv=None):
@@ -131,4 +127,9 @@ def main(argv=None):
     ap.add_argument("--manifest", required=True)
     args, _ = ap.parse_known_args(argv)
     with open(args.manifest) as f:
-        sys.exit(run(json.load(f)))
+        code = run(json.load(f))
+    # Everything is closed (the bag, the participant). The interpreter's own teardown of numpy, scipy and
+    # matplotlib would add about 1.5 s to every run on a loaded 2-core machine, and does nothing for us.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)

@@ -458,6 +458,8 @@ def _drive(client, todo, hashes, version, results, plots, jobs, stop, stop_name,
             continue
         for future in finished:
             run = pending.pop(future)
+            if queue:   # the next one goes out before this one is reported: the line counts it as running
+                submit(queue.pop(0))
             try:
                 result = future.result()
             except Exception as err:   # the task itself failed RETRIES + 1 times, or its worker kept dying

@@ -70,6 +70,9 @@ def run_guarded(command: str, func) -> int:
     except KeyboardInterrupt:
         print(f"arm {command}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:   # `arm list | head`: the reader left, nothing is wrong
+        sys.stdout = open(os.devnull, "w")
+        return 0
     except ArmError as err:
         print(f"arm {command}: error: {err}", file=sys.stderr)
         return err.exit_code

@@ -193,11 +193,28 @@ class ReadingRun:
         return window_statistic(self.t, self.errors, statistic)
 
 
-def run_reading(reading: Reading, settings: dict) -> ReadingRun:
+class ErrorBound:
+    """The sim's divergence check, plus: a position error above `bound` rad after `after` s ends the run (an
+    unstable reading whose angles only wind round, far below the sim's limit)."""
+
+    def __init__(self, check: DivergenceCheck, kind: str, Ts: float, bound: float, after: float = 5.0):
+        self.check, self.kind, self.Ts, self.bound, self.after = check, kind, Ts, bound, after
+        self.steps = 0
+
+    def diverged(self, x) -> bool:
+        self.steps += 1
+        t = self.steps * self.Ts
+        if t > self.after and np.abs(x[POSITIONS] - reference(self.kind, t)[0][POSITIONS]).max() > self.bound:
+            return True
+        return self.check.diverged(x)
+
+
+def run_reading(reading: Reading, settings: dict, error_bound: float | None = None) -> ReadingRun:
     """A flex2 run (the scenario's settings, policy mode) with the integral action of `reading`.
 
     The same loop as the twin (`arm_bringup.systems.flex2`: reference, feedback, feedforward, driver, plant);
-    only the feedback node's integral is the reading's. Controllers without integral action run unchanged."""
+    only the feedback node's integral is the reading's. Controllers without integral action run unchanged.
+    `error_bound` (rad): stop the run as diverged when a position error exceeds it after 5 s (`ErrorBound`)."""
     from arm_motor_drive.step import DriverStep
 
     cfg = {n.name: n.params for n in get_system("flex2").resolve(settings)}
@@ -238,7 +255,10 @@ def run_reading(reading: Reading, settings: dict) -> ReadingRun:
         composed = driver.compose(fb, current_ff, x[[5, 7]])[0]
         return _augmented_law(composed, Ki) if exact else composed
 
-    run = run_lockstep(plant, step_law, Ts, sim["duration"], DivergenceCheck(sim["divergence_limit"]))
+    check = DivergenceCheck(sim["divergence_limit"])
+    if error_bound is not None:
+        check = ErrorBound(check, ref["reference"], Ts, error_bound)
+    run = run_lockstep(plant, step_law, Ts, sim["duration"], check)
     references.append(reference(ref["reference"], len(references) * int(round(Ts * 1e9)) * 1e-9)[0])
     x = run.x[:, :8]
     extra = {"z": run.x[:, 8:12]} if exact else {}

@@ -47,7 +47,8 @@ class Flex2Study:
     def runs(self, sets: dict) -> list[SweepRun]:
         variants = [v for v in str(sets.get("variants", "published,physical")).split(",") if v]
         common = {k: v for k, v in sets.items() if k not in STUDY_KEYS}
-        common.setdefault("compose", True)
+        if "layout" not in common:   # composed unless the user chose a layout (compose and layout exclude each other)
+            common.setdefault("compose", True)
         runs = []
         for variant in variants:
             feedforward = "published" if variant == "published" else "physical"

@@ -106,6 +106,10 @@ def flex2_twin(nodes: list[NodeSpec]):
     from arm_sim.flex2.plant import plant_from_config
     from arm_sim.twin import run_lockstep
 
+    feedback = next(n for n in nodes if n.name == "lqr_pid")
+    if (feedback.package, feedback.executable) != ("arm_control", "lqr_pid"):
+        raise ValueError(f"no twin for the user controller {feedback.package}/{feedback.executable}: the twin runs "
+                         "lqr_pid's law")
     cfg = {n.name: n.params for n in nodes}
     ref, ctl, drv, sim = cfg["reference"], cfg["lqr_pid"], cfg["current_driver"], cfg["sim"]
     ff = cfg.get("feedforward")

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 
-import control
 import numpy as np
 from scipy.linalg import expm
 
@@ -52,6 +51,7 @@ def chapter3_state_matrix(p: fm.Flex2Params, theta1: float = math.pi / 3, theta2
 
 def lqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarray:
     """K = R⁻¹BᵀP with P the stabilising solution of AᵀP + PA − PBR⁻¹BᵀP + Q = 0 (eq 2.51/2.52)."""
+    import control   # here, not at the top: it costs ~2.5 s of CPU (matplotlib), which the published K never needs
     K, _, _ = control.lqr(A, B, Q, R)
     return np.asarray(K)
 
@@ -68,6 +68,7 @@ def zoh_model(A: np.ndarray, B: np.ndarray, Ts: float) -> tuple[np.ndarray, np.n
 def dlqr_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, Ts: float) -> np.ndarray:
     """Discrete LQR on the zero-order-hold model: the gain of a plain sampled loop at period Ts."""
     Ad, Bd = zoh_model(A, B, Ts)
+    import control
     K, _, _ = control.dlqr(Ad, Bd, Q, R)
     return np.asarray(K)
 
