@@ -54,35 +54,39 @@ def read_results(path) -> dict:
     return {tuple(r.pop("job")): r for r in lines}
 
 
-def law_table(results, readings, cases) -> str:
-    rot = [c for c in cases if c != "point"]
-    head = ["reading"] + ([f"T3 {e}" for e in POSITION] if "point" in cases else []) + [f"e5 {c}" for c in rot]
-    lines = ["  ".join(f"{h:>14}" if i else f"{h:<16}" for i, h in enumerate(head))]
-    if "point" in cases:
-        lines.append(f"{'published':<16}  " + "  ".join(f"{TABLE3['pid_ff'][e]:>14.6f}" for e in POSITION))
-    base = {c: results.get(("as_run", c, "pid_ff")) for c in cases}
-    for r in readings:
-        if r.kind != "law":
-            continue
-        cells = [f"{r.name:<16}"]
-        for c in cases:
-            res = results.get((r.name, c, "pid_ff"))
-            if res is None:
-                cells += ["-"] * (4 if c == "point" else 1)
-                continue
-            if res["diverged_at"] is not None:
-                cells += [f"unstable {res['diverged_at']:.3g} s"] * (4 if c == "point" else 1)
-                continue
-            t = res["tables"]["max_abs"]
-            if c == "point":
-                cells += [f"{t[e]:.6f}" for e in POSITION]
-            else:
-                b = base[c]
-                shift = "" if b is None or b["diverged_at"] is not None else \
-                    f" ({t['e5'] - b['tables']['max_abs']['e5']:+.5f})"
-                cells.append(f"{t['e5']:.6f}{shift}")
-        lines.append("  ".join(f"{x:>14}" if i else x for i, x in enumerate(cells)))
+def _cell(res, error, base=None) -> str:
+    if res is None:
+        return "-"
+    if res["diverged_at"] is not None:
+        return f"unstable {res['diverged_at']:.3g} s"
+    value = res["tables"]["max_abs"][error]
+    if base is None or base["diverged_at"] is not None:
+        return f"{value:.6f}"
+    return f"{value:.6f} ({value - base['tables']['max_abs'][error]:+.6f})"
+
+
+def _rows(head, rows) -> str:
+    width = max(14, *(len(c) for r in rows for c in r[1:])) if rows else 14
+    lines = [f"{head[0]:<16}" + "".join(f"  {h:>{width}}" for h in head[1:])]
+    lines += [f"{r[0]:<16}" + "".join(f"  {c:>{width}}" for c in r[1:]) for r in rows]
     return "\n".join(lines)
+
+
+def point_table(results, readings) -> str:
+    """Table 3's pid_ff column under each control-law reading."""
+    rows = [["published"] + [f"{TABLE3['pid_ff'][e]:.6f}" for e in POSITION]]
+    rows += [[r.name] + [_cell(results.get((r.name, "point", "pid_ff")), e) for e in POSITION]
+             for r in readings if r.kind == "law"]
+    return _rows(["reading"] + [f"T3 {e}" for e in POSITION], rows)
+
+
+def rotating_table(results, readings, cases, error) -> str:
+    """One error of pid_ff in each rotating case under each reading, with its shift from the as-run reading."""
+    rot = [c for c in cases if c != "point"]
+    rows = [[r.name] + [_cell(results.get((r.name, c, "pid_ff")), error,
+                              None if r is ir.AS_RUN else results.get(("as_run", c, "pid_ff"))) for c in rot]
+            for r in readings if r.kind == "law"]
+    return _rows(["reading"] + [f"{error} {c}" for c in rot], rows)
 
 
 def statistic_table(results, cases) -> str:
@@ -124,8 +128,13 @@ def main(argv=None) -> int:
             if a.results:
                 with open(a.results, "a") as f:
                     f.write(json.dumps({"job": job, **res}) + "\n")
-    print("Control-law readings (pid_ff; T3 = Table 3, point; e5 of the rotating cases (m2/L2), shift from as_run):")
-    print(law_table(results, readings, cases))
+    if "point" in cases:
+        print("Control-law readings, Table 3 (point) pid_ff:")
+        print(point_table(results, readings))
+    if any(c != "point" for c in cases):
+        for error in ("e5", "e3"):
+            print(f"\nControl-law readings, rotating cases (m2/L2) pid_ff {error} (shift from as_run):")
+            print(rotating_table(results, readings, cases, error))
     print("\nStatistic readings (as-run runs; each statistic over [15, 20] s):")
     print(statistic_table(results, cases))
     return 0

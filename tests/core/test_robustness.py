@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from arm_analysis.flex2.robustness import PERTURBED, SWEEP, draw_plants, nominal, peak_current, study_table
+from arm_analysis.flex2.robustness import PERTURBED, SWEEP, draw_plants, motor_current, nominal, study_table
 from arm_common import system
 from arm_common.parameters import ParameterError
 
@@ -60,7 +60,8 @@ def test_the_twin_runs_the_drawn_plant_against_the_nominal_controller():
 def _report(name, plant, e1, e5, code=0, peak=(100.0, 50.0)):
     errors = {e: {"signed": v, "max_abs": abs(v)} for e, v in zip(("e1", "e3", "e5", "e7"), (e1, 0.005, e5, -0.003))}
     settings = {"k_t": 0.8, **{f"plant.{k}": v for k, v in plant.items()}}
-    return {"settings": settings, "errors": errors, "currents": {"peak_abs_A": list(peak)}, "sim_exit_code": code,
+    return {"settings": settings, "errors": errors, "currents": {"peak_abs_A": list(peak), "steady_A": [-20.0, 3.0]},
+            "sim_exit_code": code,
             "sweep_run": {"exit_code": code}}
 
 
@@ -85,9 +86,10 @@ def test_statistics_unstable_fraction_and_the_ranking_find_a_planted_dependence(
     assert cell["nominal"]["errors"]["e1"] == 0.02
 
 
-def test_peak_current_is_the_motors_own_current():
+def test_the_currents_are_the_motors_own():
     # The analysis divided the recorded k_t·U by the controller's k_t (0.8); the plant's k_t is 0.5.
-    assert peak_current({"settings": {"k_t": 0.8}, "currents": {"peak_abs_A": [10.0, 20.0]}}, 0.5) == 32.0
+    report = {"settings": {"k_t": 0.8}, "currents": {"peak_abs_A": [10.0, 20.0], "steady_A": [-15.0, 5.0]}}
+    assert motor_current(report, 0.5) == 32.0 and motor_current(report, 0.5, "steady_A") == 24.0
 
 
 def test_summary_is_markdown_and_strict_json(tmp_path):

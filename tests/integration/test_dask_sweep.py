@@ -152,6 +152,7 @@ def test_a_cluster_sweep_survives_a_killed_worker_and_equals_the_embedded_one(cl
     assert settings["plant.k_s"] != 450.0
     _, stamps, position, velocity = twin_joint_states("flex2", system.resolve("flex2", settings))
     drawn = recorded_joint_states(results / "s001_pd")
+    assert np.array_equal(drawn.stamps_ns, stamps)
     assert np.array_equal(drawn.position, position) and np.array_equal(drawn.velocity, velocity)
     summary = json.loads((out / "summary.json").read_text(), parse_constant=lambda c: pytest.fail(f"{c} in JSON"))
     assert summary["counts"] == {"complete": 3, "failed": 0, "interrupted": 0, "skipped": 0}

@@ -2,8 +2,9 @@
 
 A study (arm_analysis.study) offers `runs(sets) -> list[SweepRun]` and `summarize(reports, failures, out_dir[,
 sets]) -> str`. Every run is submitted to a `distributed` Client: an embedded LocalCluster (threads in this
-process, in-process transport: it listens on no port) or, with `--scheduler tcp://HOST:PORT`, an existing
-cluster whose workers run the same install. At most `--jobs` runs are out at a time.
+process over the in-process transport; only its status page listens, on 127.0.0.1) or, with `--scheduler
+tcp://HOST:PORT`, an existing cluster whose workers run the same install (checked: their code version).
+At most `--jobs` runs are out at a time (default: the cores here, or the cluster's threads).
 
 On its worker a run is `arm run SCENARIO --out ... --set k=v ...` in its own process tree: the launcher's
 DomainLease (flock per ROS_DOMAIN_ID, shared by every process of a machine) gives it a domain no other run on
@@ -156,11 +157,21 @@ def _child_environment() -> dict:
     return env
 
 
-def _tail(path: Path, n: int = 800) -> str:
+def _reason(log: Path, n: int = 800) -> str:
+    """Why `arm run` failed: its `stack:` and `error` lines (what it tells a user), else its last lines."""
     try:
-        return path.read_text(errors="replace").strip()[-n:]
+        lines = log.read_text(errors="replace").strip().splitlines()
     except OSError:
         return ""
+    start = next((i for i, line in enumerate(lines) if line.startswith(("stack:", "error:", "arm run:"))), None)
+    if start is None:
+        return "\n".join(lines[-5:])[-n:]
+    said = [lines[start]]
+    for line in lines[start + 1:start + 4]:   # the lines the launcher quotes (the sim's last words)
+        if not line.strip() or line.startswith(("#", "|", "recording and report:", "analysing")):
+            break
+        said.append(line.strip())
+    return " ".join(said)[:n]
 
 
 def _place(attempt: Path, final: Path, hash_: str) -> Path:
@@ -212,9 +223,9 @@ def execute_run(run: SweepRun, results: str, run_hash_: str, version: str, plots
         status, problem = "interrupted", f"interrupted (exit {code})"
     else:
         status = "complete" if code == 0 and report is not None else "failed"
-        problem = "" if code == 0 else f"exit {code}: {_tail(log)}"
+        problem = "" if code == 0 else f"exit {code}: {_reason(log)}"
         if report is None and not problem:
-            problem = f"exit 0 but no report.json: {_tail(log)}"
+            problem = f"exit 0 but no report.json: {_reason(log)}"
     mark = {**base, "status": status, "exit_code": code, "problem": problem, "started_at": started,
             "ended_at": ended, "wall_s": ended - started, "attempt": attempt_root.name}
     if not bag.exists():
@@ -472,7 +483,9 @@ def _drive(client, todo, hashes, version, results, plots, jobs, stop, stop_name,
                 if report is not None:
                     reports[run.name] = report
             said = {"complete": "ok", "interrupted": "interrupted"}.get(result["status"])
-            said = said or "FAILED " + (result["problem"].splitlines() or [""])[0][:200]
+            if said is None:
+                said = "diverged (exit 3)" if result.get("exit_code") == 3 else "FAILED"
+                said += " " + (result["problem"].splitlines() or [""])[0][:200]
             progress(f"{ledger.line(len(pending))} {run.name}: {said} ({result.get('wall_s', 0):.1f} s"
                      + (f" on {result['host']}, worker {result['worker']}" if result.get("host") else "") + ")")
     return interrupted_at is not None

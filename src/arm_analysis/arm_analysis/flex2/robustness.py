@@ -104,11 +104,15 @@ def _exit_code(name: str, report: dict | None, failures: dict) -> int | None:
     return 0 if report is not None else None
 
 
-def peak_current(report: dict, plant_k_t: float) -> float:
-    """The larger motor's peak |U| [A]. The analysis divides the recorded motor torque k_t·U by the controller's
-    k_t (the run's `k_t` setting); the motor's torque constant is the plant's, so the current is rescaled."""
+CURRENTS = {"peak_current_A": "peak_abs_A", "final_current_A": "steady_A"}   # ours -> the report's
+
+
+def motor_current(report: dict, plant_k_t: float, which: str = "peak_abs_A") -> float:
+    """The larger motor's |U| [A], at its peak or at the end. The analysis divides the recorded motor torque
+    k_t·U by the controller's k_t (the run's `k_t` setting); the motor's torque constant is the plant's, so the
+    current is rescaled."""
     k_t_used = float(report["settings"].get("k_t", 0.8))
-    return max(report["currents"]["peak_abs_A"]) * k_t_used / plant_k_t
+    return max(abs(v) for v in report["currents"][which]) * k_t_used / plant_k_t
 
 
 def _parse(name: str):
@@ -118,7 +122,7 @@ def _parse(name: str):
 
 
 def study_table(reports: dict, failures: dict, controllers=CONTROLLERS, centre: dict | None = None) -> dict:
-    """controller -> {nominal, runs: [{sample, plant, errors, peak_current_A, diverged}], stats, unstable,
+    """controller -> {nominal, runs: [{sample, plant, errors, peak/final_current_A, diverged}], stats, unstable,
     failed, sensitivity}. Failed runs that did not diverge (no outcome of the plant) are counted apart."""
     centre = centre or nominal({})
     out = {}
@@ -137,7 +141,8 @@ def study_table(reports: dict, failures: dict, controllers=CONTROLLERS, centre: 
             plant = {k: float(settings.get(PLANT + k, centre[k])) for k in PERTURBED}
             row = {"run": name, "sample": sample, "plant": plant, "diverged": diverged,
                    "errors": None if diverged else {e: report["errors"][e]["signed"] for e in POSITION_ERRORS},
-                   "peak_current_A": None if diverged else peak_current(report, plant["k_t"])}
+                   **{ours: None if diverged else motor_current(report, plant["k_t"], theirs)
+                      for ours, theirs in CURRENTS.items()}}
             if sample is None:
                 cell["nominal"] = row
             else:
@@ -147,7 +152,8 @@ def study_table(reports: dict, failures: dict, controllers=CONTROLLERS, centre: 
         cell["unstable"] = {"diverged": n - len(stable), "of": n,
                             "fraction": (n - len(stable)) / n if n else math.nan}
         cell["stats"] = {e: percentiles([r["errors"][e] for r in stable]) for e in POSITION_ERRORS}
-        cell["stats"]["peak_current_A"] = percentiles([r["peak_current_A"] for r in stable])
+        for key in CURRENTS:
+            cell["stats"][key] = percentiles([r[key] for r in stable])
         cell["sensitivity"] = sensitivity(stable)
         out[controller] = cell
     return out
@@ -205,7 +211,8 @@ def markdown(table: dict, sets: dict, figure: Path | None) -> str:
              + ", ".join(f"{k} = {centre[k]:g}" for k in PERTURBED)
              + f". Seed {int(sets.get('seed', DEFAULT_SEED))}. The controllers keep the nominal model; the same "
              "plants meet every controller. Statistic: Table 3's, the largest signed error over the window "
-             "(e = x − x̃); peak current: the larger motor's peak |U|.", ""]
+             "(e = x − x̃); currents: the larger motor's |U| at its peak and at the end of the run (the peak "
+             "is K·e(0) at t = 0, which no plant parameter changes).", ""]
     for controller, cell in table.items():
         u = cell["unstable"]
         lines += [f"## {controller}", "",
@@ -217,10 +224,9 @@ def markdown(table: dict, sets: dict, figure: Path | None) -> str:
                   "| statistic | nominal | published (Table 3) | n | min | " + " | ".join(f"p{q}" for q in PERCENTILES)
                   + " | max |", "|---" * (5 + len(PERCENTILES) + 1) + "|"]
         nom = cell["nominal"]
-        for key in (*POSITION_ERRORS, "peak_current_A"):
+        for key in (*POSITION_ERRORS, *CURRENTS):
             s = cell["stats"][key]
-            nominal_value = None if nom is None or nom["diverged"] else (
-                nom["peak_current_A"] if key == "peak_current_A" else nom["errors"][key])
+            nominal_value = None if nom is None or nom["diverged"] else _value(nom, key)
             published = TABLE3.get(controller, {}).get(key) if key in POSITION_ERRORS else None
             lines.append(f"| {key} | {_g(nominal_value)} | {_g(published)} | {s['n']} | {_g(s.get('min'))} | "
                          + " | ".join(_g(s.get(f"p{q}")) for q in PERCENTILES) + f" | {_g(s.get('max'))} |")
@@ -256,6 +262,10 @@ def _overall_ranking(table: dict) -> list[tuple[str, float]]:
     return sorted(ranked, key=lambda item: -item[1])
 
 
+def _value(row: dict, key: str) -> float:
+    return row[key] if key in CURRENTS else row["errors"][key]
+
+
 def plot(table: dict, out_dir: Path) -> Path | None:
     """Box plots per controller: e1, e3, e5, e7 and the peak current over the stable runs; the nominal run a
     cross."""
@@ -264,26 +274,24 @@ def plot(table: dict, out_dir: Path) -> Path | None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    keys = (*POSITION_ERRORS, "peak_current_A")
-    fig, axes = plt.subplots(1, len(keys), figsize=(3.2 * len(keys), 4))
+    keys = (*POSITION_ERRORS, *CURRENTS)
+    fig, axes = plt.subplots(1, len(keys), figsize=(3.0 * len(keys), 4))
     controllers = list(table)
     for ax, key in zip(axes, keys):
         data = []
         for c in controllers:
             stable = [r for r in table[c]["runs"] if not r["diverged"]]
-            data.append([r["peak_current_A"] if key == "peak_current_A" else r["errors"][key] for r in stable])
+            data.append([_value(r, key) for r in stable])
         ax.boxplot(data, showfliers=True)
         ax.set_xticks(range(1, len(controllers) + 1), controllers)
         for i, c in enumerate(controllers, start=1):
             nom = table[c]["nominal"]
             if nom is not None and not nom["diverged"]:
-                ax.plot(i, nom["peak_current_A"] if key == "peak_current_A" else nom["errors"][key], "x",
-                        color="red", label="_nolegend_" if ax.get_legend_handles_labels()[1] else "nominal")
-        ax.set_title(key + (" [A]" if key == "peak_current_A" else " [rad]"))
+                ax.plot(i, _value(nom, key), "x", color="red")
+        ax.set_title(key + (" [A]" if key in CURRENTS else " [rad]"))
+        ax.ticklabel_format(axis="y", useOffset=False)
         ax.grid(True, alpha=0.3)
-    if axes[0].get_legend_handles_labels()[1]:
-        axes[0].legend()
-    fig.suptitle("flex2 robustness: window statistic and peak current over the drawn plants")
+    fig.suptitle("flex2 robustness: window statistic and motor currents over the drawn plants (x: nominal)")
     path = out_dir / "robustness.png"
     fig.tight_layout()
     fig.savefig(path, dpi=90)
