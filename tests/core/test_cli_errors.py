@@ -94,3 +94,12 @@ def test_analyze_writes_a_folder_of_its_own_and_never_over_the_runs_report(tmp_p
     assert "NaN" not in first.stdout and "Infinity" not in first.stdout
     again = arm("analyze", str(bag), "--no-plots", "--out", str(folders[0]))
     assert_one_line_error(again, EXIT_BAD_INPUT, "exists already")
+
+
+def test_a_bad_ros_domain_id_is_refused_before_anything_starts(tmp_path):
+    import os
+    env = {**os.environ, "ROS_DOMAIN_ID": "abc"}
+    proc = subprocess.run([sys.executable, "-m", "arm_bringup.cli", "run", "flex2-point", "--out", str(tmp_path / "r")],
+                          capture_output=True, text=True, timeout=120, env=env)
+    assert_one_line_error(proc, EXIT_BAD_INPUT, "ROS_DOMAIN_ID", "'abc'", "[0, 232]")
+    assert not (tmp_path / "r").exists()

@@ -57,6 +57,7 @@ def _installed(package, exe):
 def arm(*args, timeout=600, env=None, check=True):
     """Run the `arm` command line as a user would (a separate process)."""
     e = dict(os.environ)
+    e.pop("ROS_DOMAIN_ID", None)   # `arm run` would use it: each test's runs lease their own
     e.update(env or {})
     proc = subprocess.run([sys.executable, "-m", "arm_bringup.cli", *args], capture_output=True, text=True,
                           timeout=timeout, env=e, cwd=REPO)

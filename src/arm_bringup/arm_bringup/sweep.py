@@ -152,7 +152,8 @@ def complete_report(results: Path, name: str, hash_: str) -> dict | None:
 # -- on a worker ------------------------------------------------------------------------------------------
 def _child_environment() -> dict:
     env = dict(os.environ)
-    env.pop("ARM_ROS_DOMAIN_ID", None)   # every run leases its own domain
+    env.pop("ARM_ROS_DOMAIN_ID", None)   # every run leases its own domain (arm run would take the user's)
+    env.pop("ROS_DOMAIN_ID", None)
     env["ARM_SWEEP_PARENT"] = str(os.getpid())
     return env
 
