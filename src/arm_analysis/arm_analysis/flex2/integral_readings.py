@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import fsolve
 
-from arm_analysis.flex2.analysis import ERROR_SIGN, windowed_extremes
+from arm_analysis.flex2.analysis import ERROR_SIGN
 from arm_common.motor_law import MotorLaw
 from arm_common.system import get as get_system
 from arm_control.flex2 import gains
@@ -34,6 +34,7 @@ from arm_control.flex2.feedforward import feedforward_current
 from arm_control.flex2.lqr_pid import law_from_config
 from arm_control.flex2.references import reference
 from arm_models.flex2 import model as fm
+from arm_motor_drive.step import DriverStep
 from arm_sim.divergence import DivergenceCheck
 from arm_sim.flex2.plant import plant_from_config
 from arm_sim.stiff_step import ExponentialStepper
@@ -41,7 +42,6 @@ from arm_sim.twin import run_lockstep
 
 POSITIONS = list(gains.INTEGRATED_STATES)      # e1, e3, e5, e7 in the state order
 WINDOW = (15.0, 20.0)
-UPDATES = ("left", "right", "trapezoid", "exact")
 
 
 @dataclass(frozen=True)
@@ -51,12 +51,12 @@ class Reading:
     basis: str                                  # what in the text allows it
     kind: str = "law"                           # law | statistic
     signs: tuple = (1.0, 1.0, 1.0, 1.0)         # S: the sign each integrated error gets
-    ki: str = "as_run"                          # as_run | printed_sign | rows_swapped | state_order | per_degree | degrees
+    ki: str = "as_run"                          # a key of integral_matrix's table
     start: float = 0.0                          # s: the integral starts here (z = 0 before)
     preload: bool = False                       # z(0) such that K_i' z(0) is the as-run rest integral current
     limit: float = math.inf                     # A: |K_i' z| per motor, with conditional integration
     spring_offset: bool = False                 # integrate the motor errors against x̃ + G(x̃)/k_s
-    update: str = "left"
+    update: str = "left"                        # left (as run) | right | trapezoid | exact
     statistic: str = "max_abs"                  # see STATISTICS
 
 
@@ -215,8 +215,6 @@ def run_reading(reading: Reading, settings: dict, error_bound: float | None = No
     The same loop as the twin (`arm_bringup.systems.flex2`: reference, feedback, feedforward, driver, plant);
     only the feedback node's integral is the reading's. Controllers without integral action run unchanged.
     `error_bound` (rad): stop the run as diverged when a position error exceeds it after 5 s (`ErrorBound`)."""
-    from arm_motor_drive.step import DriverStep
-
     cfg = {n.name: n.params for n in get_system("flex2").resolve(settings)}
     ref, ctl, drv, sim = cfg["reference"], cfg["lqr_pid"], cfg["current_driver"], cfg["sim"]
     if ctl["command"] != "policy":
@@ -234,6 +232,8 @@ def run_reading(reading: Reading, settings: dict, error_bound: float | None = No
         preload = rest_integral_current(params) if reading.preload else None
         law = ReadingLaw(reading, pd.K, Ki, params, ctl["Ts"], preload)
     exact = law is not None and reading.update == "exact"
+    if exact and (reading.start or reading.preload or math.isfinite(reading.limit) or reading.spring_offset):
+        raise ValueError(f"reading {reading.name!r}: update='exact' integrates the plain integral only")
     plant = ExactIntegralPlant(fm.Flex2Params.from_config(sim), ref["reference"], Ts, sim["substeps"]) if exact \
         else plant_from_config(sim)
     driver = DriverStep.from_config(drv)
