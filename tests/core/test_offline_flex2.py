@@ -1,5 +1,5 @@
 """The numpy twin of the stack reproduces Table 3 (pd_ff here; pd runs through the real stack in the
-integration tests; pid_ff's e5/e7 are known transcription errors, see test_published_tables)."""
+integration tests; pid_ff's published e5/e7 break the links' static balance, see test_published_tables and docs/flex2-model.md)."""
 import pytest
 
 from arm_analysis.flex2.analysis import ERROR_SIGN, windowed_extremes

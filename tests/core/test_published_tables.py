@@ -25,7 +25,8 @@ def test_pd_columns_satisfy_the_static_balance(controller):
     assert abs(r1) < 2e-4 and abs(r2) < 2e-4
 
 
-def test_pid_ff_column_violates_it_by_one_digit_in_e5_and_e7():
+def test_pid_ff_column_violates_it_in_e5_and_e7():
+    # e7's miss is one digit (a likely transcription); e5's repeats in the rotating tables, cause not identified.
     r1, r2 = balance_residuals(TABLE3["pid_ff"])
     assert r1 == pytest.approx(0.0010, abs=2e-4)
     assert r2 == pytest.approx(0.0060, abs=2e-4)

@@ -26,7 +26,15 @@ POINT = ("point", 1.0, 0.8)
 STUDY_KEYS = ("variants", "redesign", "implementability")
 # Why a published entry may not be met (shown beside every miss).
 VELOCITY_NOTE = "velocity error at the 1e-6 level of the slowest pole: order of magnitude only"
-PID_NOTE = "violates the links' static balance by one digit (docs/flex2-model.md): likely transcription"
+# Table 3's pid_ff e5 and e7 differ from ours for different reasons (docs/flex2-model.md, "pid_ff's e5").
+PID_NOTES = {
+    "e5": ("ours is 0.0010-0.0013 rad more negative than published here and in all four rotating cases; "
+           "no reading of the integral action or of the window statistic changes it while e1, pd and pd_ff "
+           "match, since the links' balance fixes e5 - e1 whatever the controller does: the cause lies "
+           "outside the control law and is not identified (docs/flex2-model.md)"),
+    "e7": ("the published value violates the links' static balance by one digit, and the rotating tables' "
+           "e7 match: likely transcription (docs/flex2-model.md)"),
+}
 
 
 def case_name(reference: str, m2: float, L2: float) -> str:
@@ -123,8 +131,8 @@ def reproduction_rows(reports: dict) -> list[dict]:
             note = ""
             if name not in POSITION_ERRORS:
                 note = VELOCITY_NOTE
-            elif controller == "pid_ff" and name in ("e5", "e7"):
-                note = PID_NOTE
+            elif controller == "pid_ff" and name in PID_NOTES:
+                note = PID_NOTES[name]
             rows.append({"table": "3", "controller": controller, "error": name, "published": value,
                          "ours": row.get("ours"), "relative_difference": rel,
                          "within_5pct": rel is not None and abs(rel) < 0.05, "note": note})
