@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 
 from arm_analysis.flex2.robustness import PERTURBED, SWEEP, draw_plants, motor_current, nominal, study_table
+from arm_analysis.flex2.published import TABLE3, published_for
 from arm_common import system
 from arm_common.parameters import ParameterError
+from arm_models.flex2.parameters import is_table2_arm, plant_k_t
 
 
 def test_draws_are_log_normal_about_the_nominal_values_and_repeat_with_the_seed():
@@ -86,10 +88,21 @@ def test_statistics_unstable_fraction_and_the_ranking_find_a_planted_dependence(
     assert cell["nominal"]["errors"]["e1"] == 0.02
 
 
-def test_the_currents_are_the_motors_own():
-    # The analysis divided the recorded k_t·U by the controller's k_t (0.8); the plant's k_t is 0.5.
-    report = {"settings": {"k_t": 0.8}, "currents": {"peak_abs_A": [10.0, 20.0], "steady_A": [-15.0, 5.0]}}
-    assert motor_current(report, 0.5) == 32.0 and motor_current(report, 0.5, "steady_A") == 24.0
+def test_the_currents_are_the_simulated_motors_own():
+    # The recorded effort is the plant's k_t·U: a plant with k_t = 0.5 under a controller designed for 0.8.
+    settings = {"k_t": 0.8, "plant.k_t": 0.5}
+    assert plant_k_t(settings) == 0.5 and plant_k_t({"k_t": 0.7}) == 0.7 and plant_k_t({}) == 0.8
+    report = {"settings": settings, "currents": {"peak_abs_A": [10.0, 20.0], "steady_A": [-15.0, 5.0]}}
+    assert motor_current(report) == 20.0 and motor_current(report, "steady_A") == 15.0
+
+
+def test_a_perturbed_arm_is_not_set_beside_table3():
+    point = {"reference": "point", "variant": "published", "gains": "published", "m2": 1.0, "L2": 0.8,
+             "controller": "pd"}
+    assert published_for("flex2-point", point) is TABLE3["pd"]
+    assert published_for("flex2-point", {**point, "plant.k_s": 450.0}) is TABLE3["pd"]   # Table 2's value
+    assert published_for("flex2-point", {**point, "plant.k_s": 430.0}) is None
+    assert not is_table2_arm({"plant.m1": 1.1}) and is_table2_arm({"k_t": 0.8})
 
 
 def test_summary_is_markdown_and_strict_json(tmp_path):

@@ -18,6 +18,7 @@ import numpy as np
 
 from arm_analysis import drive as drive_analysis, loop_timing as loop_timing_analysis
 from arm_analysis.load import NotAnalysable, Recording, as_recording, last_status_values
+from arm_models.flex2.parameters import plant_k_t
 from arm_models.flex2.model import JOINT_NAMES
 
 ERROR_READING = "x - x_ref"          # the published tables' sign (the printed definition is x_ref − x)
@@ -107,8 +108,7 @@ def analyse(rec: Flex2Recording, window: tuple[float, float] | None = None, publ
     window = (float(window[0]), min(float(window[1]), t_end))
     errors = windowed_extremes(rec.t, rec.errors, window)
     settings = rec.run_info.get("settings", {})
-    k_t = float(settings.get("k_t", 0.8))
-    current = rec.motor_torque / k_t
+    current = rec.motor_torque / plant_k_t(settings)   # the effort is the simulated motors' k_t·U
     sim = last_status_values(rec.diagnostics, "sim")
     driver = last_status_values(rec.diagnostics, "current_driver")
     report = {

@@ -2,6 +2,8 @@
 
 Tables 4–7 (rotating) are held out (docs/sources.md): there is nothing to compare them with here.
 """
+from arm_models.flex2.parameters import is_table2_arm
+
 TABLE3 = {
     "pd": {"e1": 0.02022, "e2": 0.000006, "e3": 0.005444, "e4": -0.0000006, "e5": -0.01863,
            "e6": -0.0000006, "e7": -0.002884, "e8": 0.0000006},
@@ -18,6 +20,6 @@ def published_for(scenario: str, settings: dict) -> dict | None:
         return None
     if settings.get("gains") != "published" or settings.get("m2") != 1.0 or settings.get("L2") != 0.8:
         return None
-    if settings.get("feedforward", "published") != "published":
+    if settings.get("feedforward", "published") != "published" or not is_table2_arm(settings):
         return None
     return TABLE3.get(settings.get("controller"))

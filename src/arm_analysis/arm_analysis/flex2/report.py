@@ -8,6 +8,7 @@ from arm_analysis.flex2 import analysis as flex2_analysis
 from arm_analysis.flex2.analysis import ERROR_NAMES, POSITION_ERRORS, Flex2Recording
 from arm_analysis.flex2.published import published_for
 from arm_analysis.load import as_recording
+from arm_models.flex2.parameters import plant_k_t
 
 
 def error_table(report: dict) -> str:
@@ -104,7 +105,7 @@ def draw_plots(rec: Flex2Recording, report: dict, out_dir: Path) -> dict:
     a1.set_title(f"{title}: angles and motor currents")
     a1.legend()
     a1.grid(True, alpha=0.3)
-    k_t = float(report["settings"].get("k_t", 0.8))
+    k_t = plant_k_t(report["settings"])
     for m in range(2):
         a2.plot(t, rec.motor_torque[:, m] / k_t, label=f"U{m + 1}")
     a2.set_yscale("symlog", linthresh=10)

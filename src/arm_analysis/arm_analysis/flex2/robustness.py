@@ -25,11 +25,10 @@ import numpy as np
 from arm_analysis.flex2.analysis import POSITION_ERRORS
 from arm_analysis.flex2.published import TABLE3
 from arm_analysis.study import SweepRun
-from arm_models.flex2.parameters import FLEX2_MODEL_PARAMETERS
+from arm_models.flex2.parameters import FLEX2_MODEL_PARAMETERS, PLANT_PREFIX
 
 CONTROLLERS = ("pd", "pd_ff", "pid_ff")
 PERTURBED = ("k_s", "J", "m1", "m2", "L1", "L2", "k_t")
-PLANT = "plant."
 STUDY_KEYS = ("samples", "seed", "spread", "controllers")
 DEFAULT_SAMPLES, DEFAULT_SEED, DEFAULT_SPREAD = 12, 0, 0.1
 PERCENTILES = (5, 25, 50, 75, 95)
@@ -79,7 +78,7 @@ class Flex2Robustness:
             for controller in _controllers(sets):
                 runs.append(SweepRun(run_name(sample, controller), "flex2-point",
                                      {**common, "controller": controller,
-                                      **{PLANT + k: v for k, v in plant.items()}}))
+                                      **{PLANT_PREFIX + k: v for k, v in plant.items()}}))
         return runs
 
     def summarize(self, reports: dict, failures: dict, out_dir: Path, sets: dict | None = None) -> str:
@@ -107,12 +106,9 @@ def _exit_code(name: str, report: dict | None, failures: dict) -> int | None:
 CURRENTS = {"peak_current_A": "peak_abs_A", "final_current_A": "steady_A"}   # ours -> the report's
 
 
-def motor_current(report: dict, plant_k_t: float, which: str = "peak_abs_A") -> float:
-    """The larger motor's |U| [A], at its peak or at the end. The analysis divides the recorded motor torque
-    k_t·U by the controller's k_t (the run's `k_t` setting); the motor's torque constant is the plant's, so the
-    current is rescaled."""
-    k_t_used = float(report["settings"].get("k_t", 0.8))
-    return max(abs(v) for v in report["currents"][which]) * k_t_used / plant_k_t
+def motor_current(report: dict, which: str = "peak_abs_A") -> float:
+    """The larger motor's |U| [A], at its peak or at the end (the report divides by the plant's k_t)."""
+    return max(abs(v) for v in report["currents"][which])
 
 
 def _parse(name: str):
@@ -138,10 +134,10 @@ def study_table(reports: dict, failures: dict, controllers=CONTROLLERS, centre: 
                 cell["failed"].append({"run": name, "reason": failures.get(name, "no report")})
                 continue
             settings = (report or {}).get("settings", {})
-            plant = {k: float(settings.get(PLANT + k, centre[k])) for k in PERTURBED}
+            plant = {k: float(settings.get(PLANT_PREFIX + k, centre[k])) for k in PERTURBED}
             row = {"run": name, "sample": sample, "plant": plant, "diverged": diverged,
                    "errors": None if diverged else {e: report["errors"][e]["signed"] for e in POSITION_ERRORS},
-                   **{ours: None if diverged else motor_current(report, plant["k_t"], theirs)
+                   **{ours: None if diverged else motor_current(report, theirs)
                       for ours, theirs in CURRENTS.items()}}
             if sample is None:
                 cell["nominal"] = row

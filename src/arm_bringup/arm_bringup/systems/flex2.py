@@ -19,7 +19,7 @@ from arm_common.motor_law import MotorLaw
 from arm_common.parameters import Param, ParameterError, check
 from arm_common.system import Conformance, NodeSpec, System
 from arm_control.flex2.parameters import FEEDFORWARD_PARAMETERS, LQR_PID_PARAMETERS, REFERENCE_PARAMETERS
-from arm_models.flex2.parameters import FLEX2_MODEL_PARAMETERS, motor_k_t
+from arm_models.flex2.parameters import FLEX2_MODEL_PARAMETERS, PLANT_PREFIX, motor_k_t
 from arm_motor_drive.parameters import DRIVER_PARAMETERS, drive_settings
 from arm_sim.parameters import sim_schema
 
@@ -38,9 +38,6 @@ def pick(schema, settings: dict) -> dict:
 def flex2_drive_settings(settings: dict) -> dict:
     """The drive parameters of flex2 settings (k_b = the plant's k_t unless given)."""
     return drive_settings(settings, motor_k_t(settings))
-
-
-PLANT_PREFIX = "plant."
 
 
 def plant_only(settings: dict) -> dict:

@@ -22,3 +22,18 @@ FLEX2_MODEL_PARAMETERS = (
 def motor_k_t(settings: dict) -> float:
     """The motors' torque constant of a run's settings (the model's default unless set)."""
     return settings.get("k_t", next(p.default for p in FLEX2_MODEL_PARAMETERS if p.name == "k_t"))
+
+
+PLANT_PREFIX = "plant."   # a `plant.<name>` setting changes the simulated arm only, not the controllers' model
+
+
+def plant_k_t(settings: dict) -> float:
+    """The simulated motors' torque constant: `plant.k_t` when the plant differs from the controllers' model."""
+    return float(settings.get(PLANT_PREFIX + "k_t", motor_k_t(settings)))
+
+
+def is_table2_arm(settings: dict) -> bool:
+    """True when the simulated arm is Table 2's (no `plant.<name>` setting moves it off the published values)."""
+    defaults = {p.name: p.default for p in FLEX2_MODEL_PARAMETERS}
+    return all(float(v) == float(defaults[k[len(PLANT_PREFIX):]]) for k, v in settings.items()
+               if k.startswith(PLANT_PREFIX) and k[len(PLANT_PREFIX):] in defaults and k != PLANT_PREFIX + "variant")
