@@ -9,8 +9,9 @@ pre-encoded CDR bytes of the real message sizes, joined by stamp as the real nod
     current_driver: /joint_states + feedback + feedforward -> /arm/motor_command -> sim;
     recorder: subscribes to all of them (raw, KEEP_ALL) and writes nothing.
 Variants: the full topology; without the recorder; the 3-process critical chain alone (sim, lqr_pid, driver);
-the full topology on best-effort volatile QoS; and every role a node of one process on one EventsExecutor
-(the composed mode's ceiling). Prints steps/s and CPU µs per step of each process:
+the full topology on best-effort volatile QoS; every role a node of one process on one EventsExecutor
+(the composed layout's ceiling); and the roles in the processes of `layout=containers` (sim and driver, the
+controllers, the recorder). With ROS_DOMAIN_ID set, every variant runs on that domain. Prints steps/s and CPU µs per step of each process:
 figures, never pass/fail. What `arm bench`'s distributed run costs beyond these is our code.
 """
 from __future__ import annotations
@@ -41,7 +42,11 @@ VARIANTS = {
     "chain_only": (("sim", "lqr_pid", "current_driver"), "reliable"),
     "full_best_effort": (tuple(ROLES), "best_effort"),
     "composed": (tuple(ROLES), "reliable"),   # every role a node of one process
+    "containers": (tuple(ROLES), "reliable"),   # the roles grouped as `layout=containers` groups the nodes
 }
+# Variants whose roles share processes (every other variant: a process per role), as the layouts place nodes.
+GROUPS = {"composed": (tuple(ROLES),),
+          "containers": (("sim", "current_driver"), ("reference", "lqr_pid", "feedforward"), ("recorder",))}
 
 
 def payloads() -> dict[str, object]:
@@ -153,22 +158,29 @@ def run_roles(roles: list[str], variant: str, seconds: float) -> int:
     return 0
 
 
+def process_name(group: tuple[str, ...]) -> str:
+    """As the launcher names processes: the role, `composed` for every role, else the roles joined by '+'."""
+    return group[0] if len(group) == 1 else "composed" if set(group) == set(ROLES) else "+".join(group)
+
+
 def run_variant(variant: str, seconds: float) -> dict:
     from arm_bringup.launcher import DomainLease, node_environment, process_cpu_s
-    lease = DomainLease()
+    given = os.environ.get("ROS_DOMAIN_ID")   # a domain the caller chose, else a free one of ours
+    lease = DomainLease(int(given), exact=True) if given else DomainLease()
     env = node_environment(lease.domain)
-    members = VARIANTS[variant][0]
-    groups = {"sim": ",".join(members)} if variant == "composed" else {r: r for r in members}
+    groups = GROUPS.get(variant) or tuple((r,) for r in VARIANTS[variant][0])
+    sim = process_name(next(g for g in groups if "sim" in g))
     procs = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for role, roles in groups.items():
-            procs[role] = subprocess.Popen([sys.executable, __file__, "--role", roles, "--variant", variant,
+        for group in groups:
+            name = process_name(group)
+            procs[name] = subprocess.Popen([sys.executable, __file__, "--role", ",".join(group), "--variant", variant,
                                             "--seconds", str(seconds)], env=env, start_new_session=True,
-                                           stdout=subprocess.PIPE if role == "sim" else subprocess.DEVNULL,
-                                           stderr=open(Path(tmp) / f"{role}.log", "w"), text=True)
+                                           stdout=subprocess.PIPE if name == sim else subprocess.DEVNULL,
+                                           stderr=open(Path(tmp) / f"{name}.log", "w"), text=True)
         try:
-            out, _ = procs["sim"].communicate(timeout=seconds + 90)
-            cpu = {r: process_cpu_s(p.pid) for r, p in procs.items() if r != "sim" and p.poll() is None}
+            out, _ = procs[sim].communicate(timeout=seconds + 90)
+            cpu = {r: process_cpu_s(p.pid) for r, p in procs.items() if r != sim and p.poll() is None}
         finally:
             for role, p in procs.items():
                 if p.poll() is None:
@@ -181,7 +193,7 @@ def run_variant(variant: str, seconds: float) -> dict:
     lease.release()
     result = json.loads(out.strip().splitlines()[-1])
     steps = result["steps"]
-    cpu["sim"] = result["cpu_s"]
+    cpu[sim] = result["cpu_s"]
     return {"variant": variant, "steps_per_s": round(steps / result["wall_s"], 1),
             "cpu_us_per_step": {r: round(1e6 * c / steps) for r, c in cpu.items()}}
 

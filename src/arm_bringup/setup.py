@@ -12,7 +12,8 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/scenarios", glob("scenarios/*.yaml")),
-        (f"share/{PACKAGE}/launch", glob("launch/*.launch.py") + glob("launch/*.launch.xml")),
+        (f"share/{PACKAGE}/launch", glob("launch/*.launch.py") + glob("launch/*.launch.xml")
+         + glob("launch/*.launch.yaml")),
         (f"share/{PACKAGE}/params/flex2-point", glob("params/flex2-point/*.yaml")),
     ],
     install_requires=["setuptools"],
@@ -22,7 +23,8 @@ setup(
     entry_points={
         "console_scripts": [
             "arm = arm_bringup.cli:main",
-            "composed = arm_bringup.composed:main"
+            "composed = arm_bringup.composed:main",
+            "foxglove_bridge = arm_bringup.foxglove_bridge:main"
         ],
         # The systems this package brings (arm_common.system): the one place each is registered.
         "arm.systems": [

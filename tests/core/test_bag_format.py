@@ -610,6 +610,8 @@ k, stop = 1000, time.monotonic() + 20
 while time.monotonic() < stop:  # keep writing until killed
     writer.write("/clock", clock(k), k, k)
     k += 1
+    if k == 3000:   # dozens of 4 KiB chunks finished since the flush, and the writer goes on into the next
+        print("WROTE", k, flush=True)
 """
 
 
@@ -623,7 +625,8 @@ def test_sigkilled_recording_stays_readable(tmp_path, prefixes):
     try:
         line = child.stdout.readline()
         assert line.startswith("FLUSHED"), f"writer did not start: {line!r}"
-        time.sleep(0.3)  # let it write many more chunks, and be in the middle of one
+        line = child.stdout.readline()   # killed once it has written 2000 more, in the middle of a chunk
+        assert line.startswith("WROTE"), f"writer stopped: {line!r}"
     finally:
         child.send_signal(signal.SIGKILL)
         child.wait(timeout=10)
@@ -639,7 +642,9 @@ def test_sigkilled_recording_stays_readable(tmp_path, prefixes):
     assert result.truncated
     assert "no footer" in result.truncation_reason or "ends inside" in result.truncation_reason
     clocks = result.messages["/clock"]
-    assert len(clocks) > 1000  # the chunks finished after the flush survive as well
+    # The chunks finished after the flush survive as well: a 4 KiB chunk holds under 100 of these records, so
+    # all but the last few of the 3000 written before "WROTE" are in finished chunks.
+    assert len(clocks) >= 2900
     assert [log for log, _ in clocks] == list(range(len(clocks)))  # a gap-free prefix
     assert clocks[-1][1].clock.sec == len(clocks) - 1
 

@@ -60,3 +60,50 @@ def test_watchdog_law_is_zero_or_the_last_held_current_without_feedback():
     hold = d.watchdog_law("hold")
     assert hold.gain is None and np.array_equal(hold.current, [1.5, 2.5]) and hold.current_limit == 30.0
     assert np.array_equal(d.watchdog_law("zero").current, [0.0, 0.0])
+
+
+def test_a_rejection_names_the_first_bad_part_and_its_value():
+    d = CurrentDriver(DriverConfig(reject_above=100.0))
+    assert d.last_reject_reason == "" and DriverConfig().reject_above == 1e9   # the documented default
+    d.compose(MotorLaw(current=np.array([1.0, 1.0])), np.array([math.inf, 0.0]), 1e-3)
+    assert d.last_reject_reason == "feedforward.current has a non-finite value [inf, 0.0]"
+    d.compose(MotorLaw(current=np.array([1.0, 1.0]), gain=np.full((2, 8), 500.0), reference=np.zeros(8),
+                       reference_rate=np.zeros(8)), None, 1e-3)
+    assert d.last_reject_reason == "feedback.gain magnitude 500 exceeds reject_above=100"
+    d.compose(MotorLaw(current=np.array([1.0, 1.0]), gain=np.zeros((2, 8)), reference=np.full(8, math.nan),
+                       reference_rate=np.zeros(8)), None, 1e-3)
+    assert d.last_reject_reason == f"feedback.reference has a non-finite value {[math.nan] * 8}"
+    d.compose(MotorLaw(current=np.array([1.0, 1.0]), gain=np.zeros((2, 8)), reference=np.zeros(8),
+                       reference_rate=np.full(8, 1e3)), None, 1e-3)
+    assert d.last_reject_reason.startswith("feedback.reference_rate magnitude 1000 exceeds")
+    d.compose(MotorLaw(current=np.array([200.0, 0.0])), None, 1e-3)
+    assert d.last_reject_reason.startswith("feedback.current magnitude 200 exceeds")
+    assert d.counters["rejected"] == 5
+
+
+def test_feedforward_alone_and_no_input_at_all_give_their_sum():
+    d = CurrentDriver(DriverConfig())
+    assert np.array_equal(d.compose(None, np.array([0.5, -1.0]), 1e-3).current, [0.5, -1.0])
+    assert np.array_equal(d.compose(None, None, 1e-3).current, [0.0, 0.0])
+
+
+def test_zero_on_reject_ignores_the_last_good_command():
+    d = CurrentDriver(DriverConfig(on_reject="zero"))
+    d.compose(MotorLaw(current=np.array([3.0, 4.0])), None, 1e-3)
+    bad = d.compose(MotorLaw(current=np.array([math.nan, 4.0])), None, 1e-3)
+    assert np.array_equal(bad.current, [0.0, 0.0])
+
+
+def test_slew_limit_acts_both_ways():
+    d = CurrentDriver(DriverConfig(slew_rate=1000.0))
+    d.compose(MotorLaw(current=np.array([0.0, 0.0])), None, 1e-3)
+    up = d.compose(MotorLaw(current=np.array([10.0, -10.0])), None, 1e-3)
+    assert np.array_equal(up.current, [1.0, -1.0]) and d.counters["slew_limited"] == 1
+
+
+def test_with_no_magnitude_bound_a_non_finite_command_is_still_rejected():
+    d = CurrentDriver(DriverConfig(reject_above=math.inf))
+    d.compose(MotorLaw(current=np.array([1e12, 0.0])), None, 1e-3)      # any finite size passes
+    assert d.counters["rejected"] == 0
+    d.compose(MotorLaw(current=np.array([math.inf, 0.0])), None, 1e-3)
+    assert d.counters["rejected"] == 1 and "non-finite" in d.last_reject_reason

@@ -38,12 +38,68 @@ def test_integral_freezes_while_a_saturated_motor_would_be_pushed_further():
     assert np.allclose(law.z, [0.1, 0.1, 0.1, 0.1])
 
 
+def test_integral_runs_without_an_applied_current_and_freezes_only_for_the_saturated_motor():
+    law = LqrPid(np.zeros((2, 8)), np.eye(2, 4), current_limit=10.0)
+    law.integrate(np.zeros(8), np.ones(8), 0.1)          # no applied current known: plain integration
+    assert np.allclose(law.z, [0.1] * 4)
+    # Motor 1 sits at −10 A and the integral pulls it back (growth +); motor 2 is free: no freeze.
+    law.integrate(np.zeros(8), np.ones(8), 0.1, applied_current=np.array([-10.0, 3.0]))
+    assert np.allclose(law.z, [0.2] * 4)
+
+
+def lqr_pid_config(**values):
+    from arm_common.parameters import validate
+    from arm_control.flex2.parameters import LQR_PID_PARAMETERS
+    return validate(LQR_PID_PARAMETERS, values)
+
+
+def test_law_from_config_records_the_published_design_it_runs():
+    from arm_control.flex2 import gains
+    from arm_control.flex2.lqr_pid import law_from_config
+    c = lqr_pid_config()
+    law, record = law_from_config(c)
+    expected = gains.design(fm.Flex2Params.from_config(c), "published")
+    assert np.array_equal(law.K, expected["K"]) and law.Ki is None and law.current_limit == math.inf
+    assert record == {**{k: v for k, v in expected.items() if k != "K"}, "K": expected["K"].tolist(), "Ki": None,
+                      "command": "policy"}
+
+
+def test_law_from_config_with_the_integral_a_limit_and_zoh():
+    from arm_control.flex2 import gains
+    from arm_control.flex2.lqr_pid import law_from_config
+    c = lqr_pid_config(integral=True, current_limit=50.0, command="zoh")
+    law, record = law_from_config(c)
+    params = fm.Flex2Params.from_config(c)
+    assert np.array_equal(law.Ki, gains.integral_gain(law.K, *gains.operating_linearisation(params)))
+    assert law.current_limit == 50.0 and record["Ki"] == law.Ki.tolist() and record["command"] == "zoh"
+
+
+@pytest.mark.parametrize("design", ["lqr", "dlqr"])
+def test_law_from_config_designs_with_the_configured_weights_and_period(design):
+    from arm_control.flex2 import gains
+    from arm_control.flex2.lqr_pid import law_from_config
+    Q, R = [1e6, 1.0, 1e6, 1.0, 1e4, 1e-2, 1e4, 1e-2], [0.5, 2.0]
+    c = lqr_pid_config(gains=design, Ts=2e-3, **{f"{design}_Q": Q, f"{design}_R": R})
+    law, record = law_from_config(c)
+    expected = gains.design(fm.Flex2Params.from_config(c), design, 2e-3, np.diag(Q), np.diag(R))
+    assert np.array_equal(law.K, expected["K"])
+    assert record["Q"] == Q and record["R"] == R and record["Ts"] == 2e-3 and record["gains"] == design
+    default = gains.design(fm.Flex2Params.from_config(c), design, 2e-3)["K"]
+    assert not np.allclose(law.K, default)               # the weights were used, not the defaults
+
+
 def test_physical_feedforward_holds_the_reference_against_gravity():
     p = fm.Flex2Params(variant="physical")
     x_ref, _ = reference("point", 0.0)
     U = feedforward_current(p, "physical", x_ref)
     assert np.allclose(U * p.k_t, fm.gravity(p, x_ref[0], x_ref[2]))
-    assert np.allclose(np.abs(U), [21.87, 4.9], rtol=1e-3)
+    # A second method, independent of the model's code: the gradient (central differences) of eq 2.40's potential
+    # V = m1 g L1 cos θ1 + m2 g (L1 cos θ1 + L2 cos(θ1 + θ2)), written out here; U = ∂V/∂θ / k_t.
+    def V(th1, th2):
+        return p.m1 * p.g * p.L1 * np.cos(th1) + p.m2 * p.g * (p.L1 * np.cos(th1) + p.L2 * np.cos(th1 + th2))
+    th1, th2, h = x_ref[0], x_ref[2], 1e-6
+    dV = np.array([V(th1 + h, th2) - V(th1 - h, th2), V(th1, th2 + h) - V(th1, th2 - h)]) / (2 * h)
+    assert np.allclose(U, dV / p.k_t, rtol=1e-7)
 
 
 def test_published_feedforward_is_eq_2_50_as_printed():

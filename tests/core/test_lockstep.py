@@ -25,6 +25,26 @@ def test_a_newer_complete_stamp_drops_older_incomplete_ones():
     assert 1 not in j.pending
 
 
+def test_a_second_copy_of_a_pending_input_is_counted_and_the_first_kept():
+    j = StampJoin(("state", "reference"))
+    j.add("state", 3, "first")
+    assert j.add("state", 3, "second") == ("waiting", None)
+    assert j.counters.values == {"duplicate_state": 1}
+    assert j.add("reference", 3, "r") == ("complete", {"state": "first", "reference": "r"})
+
+
+def test_at_most_64_incomplete_steps_wait_and_the_oldest_goes_first():
+    from arm_common.lockstep import PENDING_LIMIT
+    assert PENDING_LIMIT == 64    # a stated bound: a step that waits longer than 64 later ones is given up
+    j = StampJoin(("a", "b"))
+    for stamp in range(64):
+        j.add("a", stamp, stamp)
+    assert len(j.pending) == 64 and j.counters.values == {}
+    j.add("a", 64, 64)
+    assert list(j.pending) == list(range(1, 65)) and j.counters.values == {"dropped_incomplete": 1}
+    assert j.add("b", 0, 0) == ("waiting", None)   # stamp 0 was dropped: its first half is gone
+
+
 def test_step_responder_computes_once_and_resends_the_answer_on_a_duplicate_state():
     from arm_common.lockstep import StepResponder
     sent, computed = [], []

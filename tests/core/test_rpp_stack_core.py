@@ -106,7 +106,11 @@ def test_lqr_needs_the_printed_models():
 
 
 def test_lqr_gain_sets():
-    assert RppController("lqr").design()["joints"]["joint1"]["k"] == list(PUBLISHED_GAINS["joint1"])
+    # Designed from the reproducing weights, the node's k is the paper's (section 3.2, 4 decimals) to its rounding.
+    designed = RppController("lqr", lqr_gains="reproducing_weights").design()["joints"]
+    assert np.allclose(designed["joint3"]["k"], (-8.6145, -12.4583, -18.4413, -28.5162), rtol=0, atol=5e-5)
+    assert designed["joint2"]["k"][0] == pytest.approx(-0.0141, abs=5e-5)
+    assert designed["joint3"]["k"] != list(PUBLISHED_GAINS["joint3"])   # designed, not the constant
     printed = RppController("lqr", lqr_gains="printed_weights").design()["joints"]
     assert printed["joint1"]["k"][0] == pytest.approx(-0.1, rel=1e-6)  # −√(1/100): 10 × the published k₁
 
@@ -212,8 +216,11 @@ def test_report_states_the_claims_and_where_they_disagree():
 
 
 def test_lqr_report_json_is_strict_and_names_the_gains(tmp_path):
-    report = analyse(recording("lqr", duration=1.0))
-    assert report["gains"] == {j: list(PUBLISHED_GAINS[j]) for j in JOINT_NAMES}
+    design = {**RppController("lqr", lqr_gains="reproducing_weights").design(), "command": "zoh"}
+    report = analyse(recording("lqr", duration=1.0, design=design))
+    # The report names the gains of the run's design record (here designed, so unlike the printed constants).
+    assert report["gains"] == {j: design["joints"][j]["k"] for j in JOINT_NAMES}
+    assert report["gains"]["joint1"] != list(PUBLISHED_GAINS["joint1"])
     assert report["lqr_reproduction"]["joint2"]["reproducing_weights"]["R"] == 1e4
     text = json.dumps(rpp_report._jsonable(report), allow_nan=False)  # NaN (not reached) → null
     back = json.loads(text)

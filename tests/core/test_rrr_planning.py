@@ -256,7 +256,8 @@ def test_tiny_optimisation_smoke_with_cache(tmp_path):
     assert not result.from_cache and result.objective < INFEASIBLE_COST
     assert result.objective == pytest.approx(result.E, rel=1e-9)
     assert -math.pi <= result.alpha_1a <= math.pi and result.k == 0.0
-    assert [u.stage for u in updates][0] == "de" and updates[-1].stage == "done"
+    assert [u.stage for u in updates][:2] == ["start", "de"] and updates[-1].stage == "done"
+    assert all(u.generations == 2 for u in updates)
     assert updates[-1].best_cost == pytest.approx(result.objective)
     assert min(u.best_cost for u in updates if u.stage == "de") >= result.objective - 1e-12
     table = json.loads((tmp_path / CACHE_FILE).read_text())

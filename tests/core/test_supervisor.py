@@ -86,12 +86,21 @@ def test_a_free_running_clock_neither_resends_nor_times_out_and_closes_when_told
     assert s.ending(CLOSE, 0.0, []) == (0, "run complete (realtime)")
 
 
-def test_progress_is_due_every_half_second_once_started():
+def test_progress_is_due_every_progress_every_s_once_started():
     s = make(wait_for=())
+    s.progress_every_s = 0.5                                  # what `arm run` asks, for its bar
     assert not s.progress_due(5.0)                            # not started
     s.poll(5.0, lambda: True)
     s.poll(5.5, lambda: True)
     assert s.progress_due(5.6) and not s.progress_due(6.0) and s.progress_due(6.11)
+
+
+def test_progress_is_a_line_every_few_seconds_by_default():
+    """Under `ros2 launch` or `ros2 run` nobody asks for more: 184 lines a run was noise."""
+    s = make(wait_for=())
+    s.poll(0.0, lambda: True)
+    s.poll(0.5, lambda: True)                                 # step 0, after the settle
+    assert s.progress_due(5.1) and not s.progress_due(9.9) and s.progress_due(10.2)
 
 
 def test_the_endings_say_who_and_when():

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from arm_common import system
-from conftest import REPO, arm, recorded_joint_states, twin_joint_states
+from conftest import REPO, arm, recorded_joint_states, twin_joint_states, validate_bag
 
 # Three short composed runs: the nominal plant and two drawn ones, under the nominal pd.
 STUDY = ("flex2-robustness", "--samples", "2", "--seed", "7", "--set", "controllers=pd", "--set", "duration=0.3",
@@ -188,3 +188,25 @@ def test_an_interrupted_sweep_keeps_what_finished_and_resumes(embedded, tmp_path
         "complete": 3, "failed": 0, "interrupted": 0, "skipped": 2}
     assert (json.loads((out / "robustness.json").read_text())
             == json.loads((embedded_out / "robustness.json").read_text()))
+
+
+def test_sigterm_stops_a_sweep_as_sigint_does_and_closes_the_interrupted_recording(embedded, tmp_path):
+    embedded_out, _ = embedded
+    out = tmp_path / "sweep"
+    shutil.copytree(embedded_out, out, symlinks=True)
+    shutil.rmtree(out / "s002_pd")
+    sweep = subprocess.Popen([sys.executable, "-m", "arm_bringup.cli", "sweep", *STUDY, "--out", str(out)],
+                             cwd=REPO, text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    _wait_until(lambda: _attempt_started(out, "s002_pd"), "s002_pd's nodes", sweep)
+    sweep.send_signal(signal.SIGTERM)
+    _, stderr = sweep.communicate(timeout=300)
+    assert sweep.returncode == 130, stderr
+    assert "Traceback" not in stderr and "interrupted: stopping 1 running runs" in stderr
+    assert f"kept 2 of 3 finished runs in {out}" in stderr and "resume with: arm sweep flex2-robustness" in stderr
+    assert json.loads((out / "s002_pd" / "sweep_run.json").read_text())["status"] == "interrupted"
+    assert "Interrupted (not in the tables): s002_pd" in (out / "summary.md").read_text()
+    assert json.loads((out / "summary.json").read_text())["interrupted"] is True
+    if any((out / "s002_pd").glob("*.mcap")):   # stopped after its recorder started: closed, with its summary
+        from arm_analysis import load
+        validate_bag(out / "s002_pd")
+        assert not load(out / "s002_pd").truncated

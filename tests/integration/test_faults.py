@@ -33,14 +33,21 @@ def sim_step(work):
     return int(hits[-1].split()[1].split("/")[0]) if hits else 0
 
 
-def kill_lqr_pid_mid_run(out, *sets, after_steps):
-    """A 60 s run whose lqr_pid is SIGKILLed once the sim is past `after_steps`; the watchdog must end it
-    (exit 4) with the safe (zero) current applied and said on /diagnostics. Returns (stderr, report, rec)."""
+def stop_lqr_pid_mid_run(out, *sets, after_steps):
+    """A 60 s run whose lqr_pid stops answering (SIGSTOP: alive, silent) once the sim is past `after_steps`;
+    the driver's watchdog must end it (exit 4) with the safe (zero) current applied and said on /diagnostics.
+    (A controller that exits instead is the launcher's to notice at once: test_fault_matrix.py.)
+    Returns (stderr, report, rec)."""
     proc = start_run(out, "duration=60", "controller=pd", *sets)
     work = out.parent / f".{out.name}.run"
     wait_until(lambda: (work / "pids.json").exists() and sim_step(work) > after_steps, what="the run to step")
-    os.kill(json.loads((work / "pids.json").read_text())["lqr_pid"], signal.SIGKILL)
-    _, stderr = proc.communicate(timeout=120)
+    pid = json.loads((work / "pids.json").read_text())["lqr_pid"]
+    os.kill(pid, signal.SIGSTOP)
+    try:
+        _, stderr = proc.communicate(timeout=120)
+    finally:   # the launcher kills a process that does not stop; this is for a test that failed before
+        if os.path.exists(f"/proc/{pid}"):
+            os.kill(pid, signal.SIGKILL)
     assert proc.returncode == 4, stderr
     report = json.loads((out / "report.json").read_text())
     assert "lqr_pid stopped answering" in report["sim_message"]
@@ -52,17 +59,17 @@ def kill_lqr_pid_mid_run(out, *sets, after_steps):
     return stderr, report, rec
 
 
-def test_controller_killed_mid_run_watchdog_safe_current_and_clean_end(bags):
-    stderr, report, rec = kill_lqr_pid_mid_run(bags / "kill", "watchdog_s=1.0", "command=zoh", "Ts=0.0001",
+def test_controller_stopped_mid_run_watchdog_safe_current_and_clean_end(bags):
+    stderr, report, rec = stop_lqr_pid_mid_run(bags / "kill", "watchdog_s=1.0", "command=zoh", "Ts=0.0001",
                                                after_steps=200)
-    assert "lqr_pid" in stderr and "exited with code -9" in stderr
+    assert "node 'lqr_pid' is stopped (process state T: SIGSTOP)" in stderr, stderr
     assert len(rec.t) == report["steps"] + 1 and not rec.truncated
 
 
-def test_controller_killed_in_real_time_watchdog_latches_the_safe_current_and_ends_the_run(bags):
-    # In real time the sim keeps ticking while lqr_pid is dead: new states must not restart the watchdog,
+def test_controller_stopped_in_real_time_watchdog_latches_the_safe_current_and_ends_the_run(bags):
+    # In real time the sim keeps ticking while lqr_pid is silent: new states must not restart the watchdog,
     # and the safe command must reach the sim in time for a tick (so that it applies it and ends the run).
-    _, report, rec = kill_lqr_pid_mid_run(bags / "rtkill", "command=zoh", "gains=dlqr", "variant=physical",
+    _, report, rec = stop_lqr_pid_mid_run(bags / "rtkill", "command=zoh", "gains=dlqr", "variant=physical",
                                           "feedforward=physical", "Ts=0.005", "clock=realtime", "watchdog_s=0.5",
                                           after_steps=100)
     assert report["steps"] < 0.5 * 60 / 0.005      # ended by the watchdog, long before the run's end
@@ -173,7 +180,8 @@ def test_recorder_killed_bag_readable_by_all_and_reported_truncated(bags):
     wait_until(lambda: (work / "pids.json").exists() and sim_step(work) > 1000, what="the run to step")
     os.kill(json.loads((work / "pids.json").read_text())["recorder"], signal.SIGKILL)
     stdout, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 1 and "recorder failed (exit -9); bag reindexed" in stderr, stderr
+    assert proc.returncode == 5 and "recorder failed (killed by SIGKILL); bag reindexed" in stderr, stderr
+    assert "node 'recorder' ended during stepping" in stderr, stderr
     # The truncated original as killed: mcap_ros2's streaming reader reads it up to its last chunk.
     from mcap.stream_reader import StreamReader
     from mcap.exceptions import EndOfFile

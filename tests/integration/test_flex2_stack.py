@@ -79,7 +79,8 @@ def test_bag_opens_with_rosbags_and_mcap_ros2(bags):
     assert schemas["sensor_msgs/msg/JointState"].encoding == "ros2msg"
 
 
-def test_zoh_mode_at_1e4_matches_its_twin_and_policy_mode(bags):
+def test_zoh_mode_at_1e4_matches_its_twin(bags):
+    """(zoh at 1e-4 s against the policy run over 20 s: test_zoh_at_1e4_gives_the_policy_runs_table3.)"""
     out = bags / "zoh"
     arm("run", "flex2-point", "--set", "controller=pd", "--set", "command=zoh", "--set", "Ts=0.0001",
         "--set", "duration=0.05", "--no-plots", "--out", str(out))
@@ -136,13 +137,72 @@ def test_lockstep_result_is_identical_with_a_cpu_hog(bags):
     assert_equals_offline_twin(out, settings_of("flex2-point", controller="pid_ff", duration=0.3))
 
 
-def test_table3_pd_reproduced_through_the_stack(bags):
-    """The one end-to-end reproduction of flex2: 20 s, policy mode, Ts = 1 ms, published model and gains."""
-    out = bags / "table3"
-    proc = arm("run", "flex2-point", "--set", "controller=pd", "--no-plots", "--out", str(out), timeout=900)
-    report = json.loads(proc.stdout and (out / "report.json").read_text())
-    for name in ("e1", "e3", "e5", "e7"):
-        row = report["published"][name]
-        assert row["same_sign"], row
-        assert abs(row["relative_difference"]) < 0.05, row
+# Table 3 of the dissertation as printed (largest signed error over t in [15, 20] s, rad), written here and not
+# imported, so that a change to the stack's own copy (arm_analysis.flex2.published) cannot move the target.
+PAPER_TABLE3 = {
+    "pd": {"e1": 0.02022, "e3": 0.005444, "e5": -0.01863, "e7": -0.002884},
+    "pd_ff": {"e1": 0.0202, "e3": 0.005422, "e5": -0.01861, "e7": -0.002804},
+    "pid_ff": {"e1": 0.01989, "e3": 0.000777},
+}
+# Largest relative difference allowed, each just above what the stack achieves (measured 2026-12-18, in brackets;
+# docs/testing.md). The paper prints 4 significant digits, so 0.02-0.06 % of any entry is its rounding alone.
+TABLE3_TOLERANCE = {
+    "pd": {"e1": 7e-4, "e3": 1e-3, "e5": 1e-3, "e7": 1.3e-3},          # (0.049, 0.077, 0.071, 0.100 %)
+    "pd_ff": {"e1": 1.2e-3, "e3": 6e-4, "e5": 1.3e-3, "e7": 3.5e-2},   # (0.090, 0.034, 0.101, 3.34 %)
+    "pid_ff": {"e1": 5e-4, "e3": 2e-3},                                # (0.030, 0.155 %)
+}
+# pid_ff's e5 and e7 are not compared: the published e7 breaks the links' static balance and e5's miss is
+# unexplained (docs/flex2-model.md); the runs' bit-identity with the twin still pins them.
+# pd runs distributed (a process per node); pd_ff and pid_ff composed, which the conformance suite shows gives the
+# same numbers bit for bit, at a third of the wall time.
+TABLE3_LAYOUT = {"pd": "distributed", "pd_ff": "composed", "pid_ff": "composed"}
+
+
+@pytest.fixture(scope="module")
+def table3_run(tmp_path_factory):
+    """One 20 s point-case run per controller (policy mode, Ts = 1 ms, published model and gains), made on first
+    use and shared by every assertion on it."""
+    from conftest import validate_bag
+    runs = {}
+
+    def run(controller):
+        if controller not in runs:
+            out = tmp_path_factory.mktemp("table3") / controller
+            arm("run", "flex2-point", "--set", f"controller={controller}",
+                "--set", f"layout={TABLE3_LAYOUT[controller]}", "--no-plots", "--out", str(out), timeout=1200)
+            validate_bag(out)  # outside the per-test tmp_path the autouse check does not see it
+            runs[controller] = out
+        return runs[controller]
+    return run
+
+
+@pytest.mark.parametrize("controller", sorted(PAPER_TABLE3))
+def test_table3_reproduced_through_the_stack_within_its_stated_tolerance(table3_run, controller):
+    """The one end-to-end reproduction of flex2, per controller: read from the MCAP by the report."""
+    out = table3_run(controller)
+    report = json.loads((out / "report.json").read_text())
+    assert report["window"] == [15.0, 20.0] and report["steps"] == 20000
+    for name, paper in PAPER_TABLE3[controller].items():
+        ours = report["errors"][name]["signed"]
+        assert math.copysign(1.0, ours) == math.copysign(1.0, paper), (name, ours, paper)
+        assert abs(ours - paper) <= TABLE3_TOLERANCE[controller][name] * abs(paper), (controller, name, ours, paper)
+        # The report's own comparison shows the paper's value, not another column.
+        assert report["published"][name]["published"] == paper
     assert "| e1 |" in (out / "report.md").read_text()
+
+
+# README: zoh at Ts = 1e-4 s gives the policy mode's errors (it says within 0.1 %). Achieved: 6.1e-7 relative at
+# most (e5; measured 2026-12-18, docs/testing.md), so the bound is 1e-6.
+ZOH_TOLERANCE = 1e-6
+
+
+def test_zoh_at_1e4_gives_the_policy_runs_table3(table3_run):
+    """The plain sampled loop at 1e-4 s (the twin, 200 000 steps) against the policy run of the stack (pd)."""
+    from arm_analysis.flex2.analysis import ERROR_SIGN, windowed_extremes
+    report = json.loads((table3_run("pd") / "report.json").read_text())
+    zoh = simulate("flex2", settings_of("flex2-point", controller="pd", command="zoh", Ts=1e-4, substeps=1))
+    assert zoh.diverged_at is None
+    e_zoh = windowed_extremes(zoh.t, ERROR_SIGN * (zoh.x - zoh.extra["x_ref"]), (15, 20))
+    for name in ("e1", "e3", "e5", "e7"):
+        policy = report["errors"][name]["signed"]
+        assert e_zoh[name]["signed"] == pytest.approx(policy, rel=ZOH_TOLERANCE), name

@@ -3,6 +3,9 @@ composed and distributed runs give identical numbers."""
 import json
 import shutil
 
+import numpy as np
+
+from arm_analysis.flex2.analysis import load_recording
 from arm_analysis.flex2.report import analyse_recording
 from arm_analysis.flex2.study import study_tables
 
@@ -37,13 +40,24 @@ def rewrite_bag(src, dst, keep_metadata=True, edit=None):
             writer.write(channel.topic, bytes(data), message.log_time, message.publish_time)
 
 
-def test_composed_and_distributed_runs_give_identical_reports(bags):
+def test_composed_and_distributed_runs_record_identical_states_and_report_identical_numbers(bags):
     for name, compose in (("dist", "false"), ("comp", "true")):
         arm("run", "flex2-rotating", "--set", "controller=pid_ff", "--set", f"compose={compose}", *SHORT,
             "--out", str(bags / name))
+    # Every recorded state, reference and effort, bit for bit (not only the window's extremes).
+    rec_a, rec_b = load_recording(bags / "dist"), load_recording(bags / "comp")
+    assert len(rec_a.t) == len(rec_b.t) == 301
+    for field in ("t", "x", "x_ref", "motor_torque"):
+        assert np.array_equal(getattr(rec_a, field), getattr(rec_b, field)), field
     a = json.loads((bags / "dist" / "report.json").read_text())
     b = json.loads((bags / "comp" / "report.json").read_text())
-    assert a["errors"] == b["errors"] and a["currents"] == b["currents"] and a["steps"] == b["steps"]
+    # Every number of the report but the wall clock's, the re-send counts a loaded machine varies, and the setting
+    # that differs by design.
+    varying = {"wall_s", "steps_per_s", "counts", "settings"}
+    assert set(a) == set(b)
+    assert {k: v for k, v in a.items() if k not in varying} == {k: v for k, v in b.items() if k not in varying}
+    assert {k: v for k, v in a["settings"].items() if k != "compose"} == {
+        k: v for k, v in b["settings"].items() if k != "compose"}
     assert {p.stem for p in (bags / "comp" / "run" / "logs").iterdir()} == {"composed"}
     assert set(json.loads((bags / "comp" / "run" / "pids.json").read_text())) == {"composed"}
 

@@ -60,7 +60,8 @@ def wait_for_node(name, domain, timeout=30.0):
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_a_node_process_stops_promptly_on_signal(sig, free_domain):
+def test_a_node_process_stops_within_10_s_of_a_signal(sig, free_domain):
+    """10 s is a generous bound that documents the guarantee (it stops in well under a second here)."""
     from arm_bringup.launcher import find_executable
     env = dict(os.environ, ROS_DOMAIN_ID=str(free_domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     proc = subprocess.Popen([str(find_executable("arm_control", "reference"))], env=env,

@@ -7,7 +7,6 @@ import numpy as np
 from arm_recording.bag_reader import joint_state_arrays, read_bag
 from arm_analysis.rpp.report import load_recording
 from arm_analysis.rpp.experiment import simulate_step
-from arm_control.rpp.lqr import PUBLISHED_GAINS
 from arm_models.rpp.model import JOINT_NAMES
 
 from conftest import arm
@@ -16,11 +15,23 @@ DURATION = 0.3
 TS = 1e-3
 
 
-def assert_equals_offline_twin(bag, controller):
+# Section 3.2's LQR gains as printed (u = −k x), written here and not imported from arm_control.rpp.lqr.
+PAPER_GAINS = {
+    "joint1": (-0.0100, -0.0001, -1.3334, -1.0329),
+    "joint2": (-0.0141, -0.0368),
+    "joint3": (-8.6145, -12.4583, -18.4413, -28.5162),
+}
+# The paper prints 4 decimals, so every gain the design reproduces lies within 5e-5 of it; joint 1's third
+# entry is 3.1e-4 off (0.023 %) with the printed A[3, 2] = 1.667 (5/3 gives it to the digit). Achieved:
+# largest |Δ| 4.2e-5 outside that entry (joint 2's k1, −0.014142), docs/testing.md.
+GAIN_ATOL, GAIN_RTOL = 5e-5, 2.5e-4
+
+
+def assert_equals_offline_twin(bag, controller, **options):
     rec = load_recording(bag)
     assert len(rec.t) == round(DURATION / TS) + 1
     for k, joint in enumerate(JOINT_NAMES):
-        t, y, u = simulate_step(joint, controller, DURATION, TS)
+        t, y, u = simulate_step(joint, controller, DURATION, TS, **options)
         assert np.allclose(rec.t, t, rtol=0, atol=1e-12)  # ns stamps / 1e9 against k·Ts
         assert np.array_equal(rec.y[:, k], y), joint
         assert np.array_equal(rec.u[:-1, k], u[:-1]), joint
@@ -28,14 +39,22 @@ def assert_equals_offline_twin(bag, controller):
     return rec
 
 
-def test_lqr_run_equals_the_offline_twin_and_reports_its_gains(bags):
+def test_lqr_designed_by_the_stack_from_the_weights_gives_the_papers_gains(bags):
+    """The controller node designs k with control.lqr from the weights (printed Q, R = 10⁴ for joints 1 and 2):
+    the gains the run used, read from the MCAP's design record, against the paper's; the run equals its twin."""
     out = bags / "lqr"
-    proc = arm("run", "rpp-step", "--set", "controller=lqr", "--set", f"duration={DURATION}", "--no-plots",
-               "--out", str(out))
-    assert_equals_offline_twin(out, "lqr")
+    proc = arm("run", "rpp-step", "--set", "controller=lqr", "--set", "lqr_gains=reproducing_weights",
+               "--set", f"duration={DURATION}", "--no-plots", "--out", str(out))
+    assert_equals_offline_twin(out, "lqr", lqr_gains="reproducing_weights")
     report = json.loads((out / "report.json").read_text())
     assert report["controller"] == "lqr" and report["model"] == "printed_state_space"
-    assert report["gains"] == {j: list(PUBLISHED_GAINS[j]) for j in JOINT_NAMES}
+    assert {j: d["gain_set"] for j, d in report["design"]["joints"].items()} == dict.fromkeys(JOINT_NAMES,
+                                                                                             "reproducing_weights")
+    for joint, paper in PAPER_GAINS.items():
+        designed = np.array(report["gains"][joint])
+        assert designed.shape == (len(paper),)
+        assert np.allclose(designed, paper, rtol=GAIN_RTOL, atol=GAIN_ATOL), (joint, designed, paper)
+        assert not np.array_equal(designed, paper)  # designed, not the printed constant passed through
     # A loaded machine may make the sim re-send a state (retransmits, answered from cache, then stale): the
     # equality with the twin above shows none was applied twice.
     assert report["steps"] == 300 and report["counts"]["rejected"] == 0

@@ -33,8 +33,8 @@ def test_case_1a_reproduces_table_4_from_the_recording(run_1a):
     # The reference node hands out the planner's samples: the recorded planned torques are the offline ones.
     assert np.array_equal(rec.tau_planned, offline.tau) and np.array_equal(rec.q_ref, offline.q)
     assert report["E"] == offline.E and report["tau_max"] == offline.tau_max.tolist()
-    assert report["E"] == pytest.approx(51.03, rel=5e-3)
-    assert report["published"]["E"] == 51.03 and abs(report["published"]["E_relative_difference"]) < 5e-3
+    assert_matches_table4("1a", report)
+    assert report["published"]["E"] == 51.03
     assert report["case"] == "1a" and report["k"] == 0.0 and report["alpha_1a_deg"] == 0.0
     assert report["mass_matrix"] == "published" and report["samples"] == report["steps"] == 2001
     # Applied: the rigid arm's inverse dynamics of the reference plus a small PD part; currents are τ / k_t.
@@ -51,6 +51,38 @@ def test_case_1a_reproduces_table_4_from_the_recording(run_1a):
     assert {p.name for p in out.glob("*.png")} == {"torques.png", "arm_square.png", "tracking.png"}
     assert {p.stem for p in (out / "run" / "logs").iterdir()} == {
         "recorder", "rrr_reference", "rrr_controller", "current_driver", "sim"}
+
+
+# Table 4's visible rows as printed (E, max|tau1|, max|tau2|, max|tau3| [N m]), written here and not imported from
+# the planner's copy (arm_control.rrr.planning.TABLE4_PUBLISHED), so that a change there cannot move the target.
+PAPER_TABLE4 = {"1a": (51.03, 82.63, 32.31, 8.77), "2a": (48.63, 50.33, 30.00, 8.71),
+                "5a": (66.65, 178.82, 28.20, 8.26)}
+# Largest absolute difference allowed [N m], each just above what the stack achieves (measured 2026-12-18;
+# docs/testing.md): 1a 0.0044 0.0049 0.0001 0.0048, 2a 0.0041 0.0023 0.0004 0.0022, 5a 0.021 0.574 0.0028 0.0037.
+# The table prints 2 decimals: 0.005 is its rounding, so a reproduced entry gets 0.0051. 5a's E and max|tau1| are
+# the two that do not round to the table. The textbook inertia would give 1a 50.88 and 2a 45.99, far outside.
+TABLE4_TOLERANCE = {"1a": (0.0051,) * 4, "2a": (0.0051,) * 4, "5a": (0.025, 0.60, 0.0051, 0.0051)}
+
+
+def assert_matches_table4(case, report):
+    ours = (report["E"], *report["tau_max"])
+    for name, value, paper, tol in zip(("E", "tau1", "tau2", "tau3"), ours, PAPER_TABLE4[case], TABLE4_TOLERANCE[case]):
+        assert abs(value - paper) <= tol, (case, name, value, paper)
+
+
+@pytest.mark.parametrize("case", ["2a", "5a"])
+def test_table4_visible_rows_2a_and_5a_through_the_composed_stack(case, tmp_path):
+    """The other visible rows, planned torques read back from the MCAP. Composed (one process): the conformance
+    suite shows every layout gives the same numbers bit for bit."""
+    out = tmp_path / case
+    arm("run", "rrr-square", "--set", f"case={case}", "--set", "mass_matrix=published", "--set", "layout=composed",
+        "--no-plots", "--out", str(out), timeout=600)
+    report = json.loads((out / "report.json").read_text())
+    assert report["case"] == case and report["mass_matrix"] == "published"
+    rec = load_recording(out)
+    offline = run_case(case, RrrParams(mass_matrix="published")).trajectory
+    assert np.array_equal(rec.tau_planned, offline.tau)
+    assert_matches_table4(case, report)
 
 
 def test_recording_equals_the_numpy_twin_bit_for_bit(run_1a):

@@ -21,9 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
+from arm_common import run_description
 from arm_common.errors import ArmError
 from arm_recording import cdr_arrays
 from arm_recording.bag_reader import read_bag
+from arm_recording.bag_writer import LOST_RECORD
 
 JOINT_STATE = "sensor_msgs/msg/JointState"
 TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
@@ -34,7 +36,7 @@ PER_STEP = {
     TRAJECTORY: (cdr_arrays.trajectory_layout, ("positions", "velocities", "accelerations", "effort")),
     CLOCK: (None, ()),
 }
-DECODED = ("/diagnostics", "/arm/controller_design")
+DECODED = ("/diagnostics", "/arm/controller_design", run_description.TOPIC)
 
 
 class NotAnalysable(ArmError, ValueError):
@@ -50,6 +52,7 @@ class Series:
     names: tuple[str, ...]
     fields: dict                   # field name -> (n, len(names)) float array
     duplicates: int = 0            # later copies of a stamp, dropped
+    malformed: int = 0             # messages whose bytes were not the topic's CDR, left out
 
     @property
     def t(self) -> np.ndarray:
@@ -86,7 +89,7 @@ class Series:
             out = np.full((len(stamps_ns), values.shape[1]), np.nan)
             out[found] = values[pos[found]]
             fields[name] = out
-        return Series(self.topic, stamps_ns, self.names, fields, self.duplicates)
+        return Series(self.topic, stamps_ns, self.names, fields, self.duplicates, self.malformed)
 
     def has(self, stamps_ns) -> np.ndarray:
         """Whether this topic has a message of each stamp."""
@@ -95,6 +98,7 @@ class Series:
     def __repr__(self) -> str:
         span = f", {self.t[0]:g}–{self.t[-1]:g} s" if len(self) else ""
         dup = f", {self.duplicates} duplicates dropped" if self.duplicates else ""
+        dup += f", {self.malformed} malformed left out" if self.malformed else ""
         return (f"Series({self.topic}: {len(self)} stamps{span}{dup}; names {list(self.names)}; "
                 f"fields {list(self.fields)})")
 
@@ -105,15 +109,18 @@ def series_of(topic: str, type_name: str, raws: list[bytes]) -> Series:
         raise NotAnalysable(f"{topic} ({type_name or 'unknown type'}) is not a per-step topic; the loader reads "
                          f"{', '.join(PER_STEP)}")
     layout_of, field_names = PER_STEP[type_name]
+    malformed = []     # bytes that are not the topic's CDR: left out, as the nodes drop them on arrival
     if layout_of is None:
-        stamps, names, arrays = cdr_arrays.clock_stamps(raws), [], []
+        stamped = [raw for raw in raws if len(raw) >= cdr_arrays.STAMPED_MIN_BYTES]
+        malformed = [None] * (len(raws) - len(stamped))
+        stamps, names, arrays = cdr_arrays.clock_stamps(stamped), [], []
     else:
-        stamps, names, arrays = cdr_arrays.series(raws, layout_of)
+        stamps, names, arrays = cdr_arrays.series(raws, layout_of, lambda i, reason: malformed.append(reason))
     first = cdr_arrays.first_of_each_stamp(stamps)
     if not arrays:
         arrays = [np.zeros((len(stamps), 0)) for _ in field_names]
     return Series(topic, stamps[first], tuple(names), {f: a[first] for f, a in zip(field_names, arrays)},
-                  len(stamps) - len(first))
+                  len(stamps) - len(first), len(malformed))
 
 
 def last_status_values(diagnostics: list, status_name: str) -> dict:
@@ -130,7 +137,8 @@ class Recording:
     """One run's recording (module docstring). `run_info` is the arm_run record ({} in a foreign bag)."""
 
     path: Path
-    run_info: dict = field(default_factory=dict)     # scenario, system, settings, window, nodes' params
+    run_info: dict = field(default_factory=dict)     # scenario, system, settings, window, nodes' params,
+                                                     # parameter_changes (live, with the time they took effect)
     design: dict | None = None                       # the last /arm/controller_design
     diagnostics: list = field(default_factory=list)  # [{name, message, values}] in arrival order
     truncated: bool = False
@@ -143,9 +151,12 @@ class Recording:
     @property
     def system(self) -> str:
         """The system that made it: the metadata's, else the one whose joints /joint_states names."""
-        if "system" in self.run_info:
-            return self.run_info["system"]
         from arm_common import system
+        if "system" in self.run_info:
+            if self.run_info["system"] not in system.names():   # another install's, or a damaged record
+                raise NotAnalysable(f"{self.path} was made by system {self.run_info['system']!r}, which is not "
+                                    f"installed here; pass --system ({', '.join(system.names())})")
+            return self.run_info["system"]
         names = self.joint_states.names if "/joint_states" in self.raw else ()
         found = system.by_joint_names(names) if names else None
         if found is None:
@@ -165,6 +176,11 @@ class Recording:
     def window(self) -> tuple | None:
         """The scenario's analysis window [s], if the recording says."""
         return tuple(self.run_info["window"]) if "window" in self.run_info else None
+
+    @property
+    def parameter_changes(self) -> list:
+        """The live parameter changes of the run: [{t [s], node, name, value}] in time order."""
+        return self.run_info.get("parameter_changes", [])
 
     def node(self, name: str) -> dict:
         """The resolved parameters of one node of the run ({} when the recording does not say)."""
@@ -248,6 +264,14 @@ class Recording:
         return "\n".join(lines)
 
 
+def _json(text: str, what: str):
+    """What the recording stored as JSON; NotAnalysable (one line, exit 2) when it is damaged."""
+    try:
+        return json.loads(text)
+    except ValueError as err:
+        raise NotAnalysable(f"{what} is not JSON ({err}): the recording is damaged") from None
+
+
 def load(path) -> Recording:
     """Read a bag directory or a bare .mcap into a Recording (module docstring)."""
     bag = read_bag(path, topics=DECODED, raw_types=PER_STEP)
@@ -255,13 +279,20 @@ def load(path) -> Recording:
                     topic_types={t: bag.topic_types.get(t, "") for t in bag.raw},
                     raw={t: [data for _, data in items] for t, items in bag.raw.items()})
     for record in bag.metadata_named("arm_run"):
-        rec.run_info = {k: json.loads(v) for k, v in record.items()}
+        rec.run_info = {k: _json(v, f"{path}: the arm_run metadata's {k!r}") for k, v in record.items()}
+    # What the nodes said about the run, recorded like any topic: it wins over the launcher's record, so
+    # that a bag from `ros2 launch`, `ros2 run` or a topic-by-topic copy reads as `arm run`'s does.
+    rec.run_info.update(run_description.run_info(msg.data for _, msg in bag.messages.get(run_description.TOPIC, [])))
     for _, msg in bag.messages.get("/arm/controller_design", []):
-        rec.design = json.loads(msg.data)
+        rec.design = _json(msg.data, f"{path}: a /arm/controller_design message")
     rec.diagnostics = [{"name": s.name, "message": s.message, "values": {v.key: v.value for v in s.values}}
                        for _, msg in bag.messages.get("/diagnostics", []) for s in msg.status]
     for record in bag.metadata_named("arm_reindex"):   # reindexed after a kill: a complete file, its tail lost
         rec.truncated, rec.truncation_reason = True, f"reindexed after: {record['truncated']}"
+    for record in bag.metadata_named(LOST_RECORD):      # the recorder stalled: a gap inside the recording
+        lost = "the recorder lost " + ", ".join(f"{n} {topic}" for topic, n in record.items()) + " messages"
+        rec.truncated = True
+        rec.truncation_reason = f"{rec.truncation_reason}; {lost}" if rec.truncation_reason else lost
     return rec
 
 

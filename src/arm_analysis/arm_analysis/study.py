@@ -1,7 +1,8 @@
 """What a study is made of, without the machinery that runs it: the runs it asks for.
 
 A study (`arm sweep NAME`) offers `runs(sets) -> list[SweepRun]` and
-`summarize(reports, failures, out_dir[, sets]) -> str` (markdown; it writes what else it needs into out_dir).
+`summarize(reports, failures, out_dir[, sets][, progress]) -> str` (markdown; it writes what else it needs into
+out_dir; `progress(text)` is for a word every few seconds when the summary itself is long work).
 """
 from __future__ import annotations
 

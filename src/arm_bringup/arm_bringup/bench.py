@@ -1,6 +1,9 @@
-"""`arm bench [--json]`: steps per second of the flex2 point scenario distributed (a process per node) and
-composed (one process), and of the numpy-only floor (the same core objects, no middleware), in one
-invocation; each node's peak RSS; the analysis time and memory of the distributed run's recording.
+"""`arm bench [--json]`: steps per second of the flex2 point scenario in every process layout (distributed: a
+process per node; composed: one process; containers: sim and driver, the controllers, the recorder), each beside
+the middleware's ceiling for the same processes (`benchmarks/middleware_floor.py`: the same topics, QoS, message
+sizes and executor loop with every computation taken out), measured in the same invocation, run by run; the
+numpy-only floor (the same core objects, no middleware, imports apart); each process's peak RSS and CPU per
+step; the analysis time and memory of the distributed run's recording.
 
 Figures only, never pass/fail: the machine is shared and noisy, so compare the ratios within one run.
 """
@@ -16,14 +19,26 @@ import tempfile
 import time
 from pathlib import Path
 
-from arm_common.system import simulate
+from arm_common.errors import EXIT_BAD_INPUT, ArmError
 from arm_common.scenarios import load
+from arm_common.system import simulate
+
+LAYOUTS = ("distributed", "composed", "containers")
+# The middleware_floor.py variant that places its roles as each layout places the nodes.
+CEILING_VARIANT = {"distributed": "full", "composed": "composed", "containers": "containers"}
+# benchmarks/ of the source checkout this package is (symlink-)installed from.
+MIDDLEWARE_FLOOR = Path(__file__).resolve().parents[3] / "benchmarks" / "middleware_floor.py"
 
 
-def stack_run(out: Path, duration: float, compose: bool, controller: str) -> dict:
-    subprocess.run([sys.executable, "-m", "arm_bringup.cli", "run", "flex2-point", "--set", f"duration={duration}",
-                    "--set", f"controller={controller}", "--set", f"compose={str(compose).lower()}",
-                    "--no-plots", "--out", str(out)], check=True, capture_output=True)
+def stack_run(out: Path, duration: float, layout: str, controller: str) -> dict:
+    proc = subprocess.run([sys.executable, "-m", "arm_bringup.cli", "run", "flex2-point", "--set",
+                           f"duration={duration}", "--set", f"controller={controller}", "--set",
+                           f"layout={layout}", "--no-plots", "--out", str(out)],
+                          capture_output=True, text=True)
+    if proc.returncode != 0:   # the run's own one-line reason, not a CalledProcessError
+        said = [line for line in proc.stderr.splitlines() if line.strip()]
+        raise ArmError(f"the bench's {layout} run ended {proc.returncode}: "
+                       f"{said[-1] if said else 'no output'}", exit_code=proc.returncode)
     report = json.loads((out / "report.json").read_text())
     resources = json.loads((out / "run" / "resources.json").read_text())
     return {"steps_per_s": report["steps_per_s"], "steps": report["steps"], "lost": report["counts"],
@@ -42,33 +57,58 @@ def analysis_cost(bag: Path) -> dict:
             "exit_code": os.waitstatus_to_exitcode(status)}
 
 
+def ceilings(seconds: float) -> dict:
+    """steps/s of the middleware alone for every layout's processes (one middleware_floor.py call)."""
+    variants = [CEILING_VARIANT[layout] for layout in LAYOUTS]
+    out = subprocess.run([sys.executable, str(MIDDLEWARE_FLOOR), "--json", "--seconds", str(seconds),
+                          "--variants", *variants], check=True, capture_output=True, text=True)
+    by_variant = {r["variant"]: r["steps_per_s"] for r in json.loads(out.stdout.strip().splitlines()[-1])}
+    return {layout: by_variant[CEILING_VARIANT[layout]] for layout in LAYOUTS}
+
+
 def floor(duration: float, controller: str) -> float:
     settings = load("flex2-point").with_overrides({"duration": duration, "controller": controller}).settings
+    simulate("flex2", {**settings, "duration": 10 * settings["Ts"]})   # the imports and the gain design apart
     t0 = time.perf_counter()
     run = simulate("flex2", settings)
     return (len(run.t) - 1) / (time.perf_counter() - t0)
 
 
-def bench(duration: float, repeat: int, controller: str) -> dict:
-    dist, comp, flo = [], [], []
+def bench(duration: float, repeat: int, controller: str, ceiling_seconds: float) -> dict:
+    runs = {layout: [] for layout in LAYOUTS}
+    ceiling_runs = {layout: [] for layout in LAYOUTS}
+    flo = []
     with tempfile.TemporaryDirectory() as tmp:
-        for i in range(repeat):
-            dist.append(stack_run(Path(tmp) / f"dist{i}", duration, False, controller))
-            comp.append(stack_run(Path(tmp) / f"comp{i}", duration, True, controller))
+        for i in range(repeat):   # interleaved, so that a change of the machine's load touches every figure
+            for layout in LAYOUTS:
+                runs[layout].append(stack_run(Path(tmp) / f"{layout}{i}", duration, layout, controller))
+            for layout, steps_per_s in ceilings(ceiling_seconds).items():
+                ceiling_runs[layout].append(steps_per_s)
             flo.append(floor(duration, controller))
-        analysis = analysis_cost(Path(tmp) / "dist0")
-        same = (json.loads((Path(tmp) / "dist0" / "report.json").read_text())["errors"]
-                == json.loads((Path(tmp) / "comp0" / "report.json").read_text())["errors"])
-    med = lambda runs: statistics.median(r["steps_per_s"] for r in runs)
-    out = {"distributed_steps_per_s": med(dist), "composed_steps_per_s": med(comp),
-           "floor_steps_per_s": statistics.median(flo), "duration_s": duration, "controller": controller,
-           "repeat": repeat, "distributed_runs": [r["steps_per_s"] for r in dist],
-           "composed_runs": [r["steps_per_s"] for r in comp], "floor_runs": flo,
-           "peak_rss_mb": {"distributed": dist[0]["peak_rss_mb"], "composed": comp[0]["peak_rss_mb"]},
-           "cpu_us_per_step": {"distributed": dist[0]["cpu_us_per_step"], "composed": comp[0]["cpu_us_per_step"]},
-           "analysis": analysis, "identical_reports": same}
-    out["composed_over_distributed"] = out["composed_steps_per_s"] / out["distributed_steps_per_s"]
-    out["floor_over_composed"] = out["floor_steps_per_s"] / out["composed_steps_per_s"]
+        analysis = analysis_cost(Path(tmp) / "distributed0")
+        errors = [json.loads((Path(tmp) / f"{layout}0" / "report.json").read_text())["errors"] for layout in LAYOUTS]
+    med = statistics.median
+    floor_steps_per_s = med(flo)
+    layouts = {}
+    for layout in LAYOUTS:
+        steps_per_s = med(r["steps_per_s"] for r in runs[layout])
+        ceiling = med(ceiling_runs[layout])
+        layouts[layout] = {"steps_per_s": steps_per_s, "ceiling_steps_per_s": ceiling, "ratio": steps_per_s / ceiling,
+                           "runs": [r["steps_per_s"] for r in runs[layout]], "ceiling_runs": ceiling_runs[layout],
+                           "peak_rss_mb": runs[layout][0]["peak_rss_mb"],
+                           "cpu_us_per_step": runs[layout][0]["cpu_us_per_step"]}
+    # One process does the middleware's work and the numerics one after the other: its bound adds their times.
+    composed = layouts["composed"]
+    composed["bound_steps_per_s"] = 1 / (1 / composed["ceiling_steps_per_s"] + 1 / floor_steps_per_s)
+    composed["ratio_to_bound"] = composed["steps_per_s"] / composed["bound_steps_per_s"]
+    out = {"layouts": layouts, "floor_steps_per_s": floor_steps_per_s, "floor_runs": flo,
+           "duration_s": duration, "controller": controller, "repeat": repeat, "ceiling_seconds": ceiling_seconds,
+           "analysis": analysis, "identical_reports": all(e == errors[0] for e in errors)}
+    # The flat figures of earlier versions, for scripts that read them.
+    out.update(distributed_steps_per_s=layouts["distributed"]["steps_per_s"],
+               composed_steps_per_s=composed["steps_per_s"],
+               composed_over_distributed=composed["steps_per_s"] / layouts["distributed"]["steps_per_s"],
+               floor_over_composed=floor_steps_per_s / composed["steps_per_s"])
     return out
 
 
@@ -77,22 +117,32 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds per run")
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--controller", default="pd_ff")
+    ap.add_argument("--ceiling-seconds", type=float, default=10.0,
+                    help="wall seconds of stepping of each middleware ceiling")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
-    r = bench(a.duration, a.repeat, a.controller)
+    if not MIDDLEWARE_FLOOR.is_file():
+        print(f"arm bench: the middleware's ceiling needs {MIDDLEWARE_FLOOR}, which is not here: run arm bench "
+              "from a source checkout's environment (eval \"$(./arm env)\")", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    r = bench(a.duration, a.repeat, a.controller, a.ceiling_seconds)
     if a.json:
         print(json.dumps(r))
         return 0
-    print(f"flex2-point {a.controller}, {a.duration:g} s, Ts = 1 ms, policy mode, {a.repeat} run(s) each")
-    print(f"  distributed (a process per node): {r['distributed_steps_per_s']:8.0f} steps/s")
-    print(f"  composed (one process):           {r['composed_steps_per_s']:8.0f} steps/s "
-          f"({r['composed_over_distributed']:.2f}x distributed)")
+    print(f"flex2-point {a.controller}, {a.duration:g} s, Ts = 1 ms, policy mode, {a.repeat} run(s) each; "
+          f"ceilings: the middleware alone, {a.ceiling_seconds:g} s each")
+    print(f"  {'layout':12s} {'steps/s':>8s} {'ceiling':>8s} {'ratio':>6s}   runs / ceiling runs")
+    for layout, f in r["layouts"].items():
+        print(f"  {layout:12s} {f['steps_per_s']:8.0f} {f['ceiling_steps_per_s']:8.0f} {f['ratio']:6.2f}   "
+              f"{[round(v) for v in f['runs']]} / {[round(v) for v in f['ceiling_runs']]}")
+    c = r["layouts"]["composed"]
+    print(f"  composed against its bound (middleware + numerics a step): {c['bound_steps_per_s']:.0f} steps/s, "
+          f"ratio {c['ratio_to_bound']:.2f}")
     print(f"  numpy floor (no middleware):      {r['floor_steps_per_s']:8.0f} steps/s "
           f"({r['floor_over_composed']:.2f}x composed)")
-    print(f"  identical reports (distributed vs composed): {r['identical_reports']}")
-    print(f"  peak RSS [MB] distributed: {r['peak_rss_mb']['distributed']}")
-    print(f"  peak RSS [MB] composed:    {r['peak_rss_mb']['composed']}")
-    print(f"  CPU per step [µs] distributed: {r['cpu_us_per_step']['distributed']}")
-    print(f"  CPU per step [µs] composed:    {r['cpu_us_per_step']['composed']}")
+    print(f"  identical reports (every layout): {r['identical_reports']}")
+    for layout, f in r["layouts"].items():
+        print(f"  {layout}: peak RSS [MB] {f['peak_rss_mb']}")
+        print(f"  {layout}: CPU per step [µs] {f['cpu_us_per_step']}")
     print(f"  analysis of the distributed recording: {r['analysis']['wall_s']} s, {r['analysis']['peak_rss_mb']} MB")
     return 0

@@ -5,6 +5,7 @@
     arm analyze PATH [--window T0 T1] [--json] [--out DIR]
     arm sweep NAME [--jobs N] [--set key=value ...] [--results DIR] [--scheduler tcp://HOST:PORT] [--samples N]
     arm bench [--json] [--duration S] [--repeat N]
+    arm play BAG [--rate R] [--wait-for TOPIC ...]
     arm reindex BAG
     arm list
 
@@ -14,6 +15,7 @@ failed, 5 a recording fault, 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import re
@@ -22,10 +24,11 @@ import time
 from pathlib import Path
 
 from arm_analysis import report_writer
-from arm_common import scenarios, system
+from arm_common import run_description, scenarios, system
 from arm_common.paths import bags_dir
-from arm_common.errors import ArmError, run_guarded
+from arm_common.errors import EXIT_INTERRUPTED, ArmError, Interrupted, run_guarded
 from arm_bringup.launcher import LaunchError, launch, layout_setting
+from arm_bringup.foxglove_settings import bridge_spec
 from arm_common.parameters import ParameterError
 
 PROGRESS = re.compile(rb"progress (\d+)/(\d+)")
@@ -86,6 +89,8 @@ def analyse_and_write(path: Path, window=None, plots=True, system_name: str | No
     """(report, its module): the analysis of the recording's system, written into `out` (None: the bag)."""
     from arm_analysis import load
     rec = load(path)
+    if not rec.has("/joint_states"):   # a run that ended before step 0 (a node failed in its start-up)
+        raise ArmError(f"{path}: no step was recorded (no /joint_states in the recording)")
     module = system.get(system_name or rec.system).load("report")
     return module.analyse_recording(rec, window, plots, out), module
 
@@ -105,11 +110,16 @@ def chosen_domain() -> int | None:
 def cmd_run(args) -> int:
     try:
         scn = scenarios.load(args.scenario).with_overrides(scenarios.parse_sets(args.set or []))
-        nodes = system.resolve(scn.system, scn.settings)
+        # The sim carries the run's description into the recording; its progress feeds the bar twice a second.
+        nodes = [dataclasses.replace(n, params={**n.params, "progress_every_s": 0.5}) if n.name == "sim" else n
+                 for n in run_description.describe_run(system.resolve(scn.system, scn.settings), scn)]
+        viewer = bridge_spec(scn.settings)   # foxglove=true: one more process, not a node of the run
     except (ValueError, FileNotFoundError, ParameterError) as err:
         raise ArmError(str(err)) from err
     domain = chosen_domain()
     out = Path(args.out) if args.out else default_out(scn)
+    if out.exists():   # a finished run, or one still running (the launcher's claim refuses one not yet this far)
+        raise ArmError(f"{out} exists already: choose another --out")
     out.parent.mkdir(parents=True, exist_ok=True)
     run_info = {"scenario": scn.name, "system": scn.system, "settings": scn.settings,
                 "overrides": scn.overrides, "window": list(scn.window),
@@ -128,7 +138,11 @@ def cmd_run(args) -> int:
             watchers.append(Watcher(domain).start())
     try:
         layout = layout_setting(scn.settings)
-        result = launch(nodes, out, run_info, progress=None if args.watch else bar, layout=layout,
+        if viewer is not None:
+            print(f"Foxglove: open ws://{viewer.params['host']}:{viewer.params['port']} (read only)",
+                  file=sys.stderr, flush=True)
+        launched = nodes if viewer is None else nodes[:-1] + [viewer] + nodes[-1:]   # the sim stays last
+        result = launch(launched, out, run_info, progress=None if args.watch else bar, layout=layout,
                         domain=domain, on_domain=on_domain)
     except LaunchError as err:
         bar.close()
@@ -138,17 +152,40 @@ def cmd_run(args) -> int:
         for w in watchers:
             w.stop()
     bar.close(completed=result.exit_code == 0)
+    states = recorded_states(out)
+    if result.exit_code == EXIT_INTERRUPTED:
+        kept = (f"{states} states recorded, the bag closed with its summary: {out}; `arm analyze {out}` "
+                "reads it" if states else f"no step was recorded (node logs in {logs_of(out)})")
+        raise Interrupted(f"stopped during {result.phase}; {kept}; the same command starts the run again")
     print(f"stack: {result.message} (exit {result.exit_code}, ROS_DOMAIN_ID={result.domain}, "
           f"{result.wall_s:.1f} s)", file=sys.stderr)
-    if not (out / "metadata.yaml").exists() or result.exit_code == 2:
-        # A node refused its parameters: nothing ran, so there is nothing to analyse.
-        print(f"no step was recorded; node logs in {out / 'run' / 'logs'}", file=sys.stderr)
+    if not states or result.exit_code == 2:
+        # Nothing ran (a node refused its parameters, or the run ended before step 0): nothing to analyse.
+        print(f"no step was recorded; node logs in {logs_of(out)}", file=sys.stderr)
         return result.exit_code or 1
     print(f"analysing the recording {out}...", file=sys.stderr, flush=True)
     rep, module = analyse_and_write(out, plots=not args.no_plots, system_name=scn.system)
     print(module.markdown(rep))
+    if args.animation:
+        write_animation(out, out)
     print(f"recording and report: {out}", file=sys.stderr)
     return result.exit_code
+
+
+def recorded_states(bag: Path) -> int:
+    """How many /joint_states the bag's metadata.yaml counts (0: no bag, or no step recorded)."""
+    import yaml
+    try:
+        meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        return sum(t["message_count"] for t in meta["topics_with_message_count"]
+                   if t["topic_metadata"]["name"] == "/joint_states")
+    except (OSError, KeyError, TypeError, yaml.YAMLError):
+        return 0
+
+
+def logs_of(out: Path) -> Path:
+    """The node logs of a run: inside the bag, or in the run's work folder when no bag was made."""
+    return out / "run" / "logs" if (out / "run").exists() else out.parent / f".{out.name}.run" / "logs"
 
 
 def cmd_analyze(args) -> int:
@@ -163,6 +200,8 @@ def cmd_analyze(args) -> int:
     rep, module = analyse_and_write(path, tuple(args.window) if args.window else None,
                                     plots=not args.no_plots, system_name=args.system, out=out)
     print(report_writer.dumps(rep) if args.json else module.markdown(rep))
+    if args.animation:
+        write_animation(path, out)
     print(f"report written to {out}", file=sys.stderr)
     return 0
 
@@ -170,6 +209,18 @@ def cmd_analyze(args) -> int:
 def cmd_sweep(args) -> int:
     from arm_bringup.sweep import cmd_sweep as sweep_command   # the runs go to Dask (arm_bringup/sweep.py)
     return sweep_command(args)
+
+
+def write_animation(recording: Path, folder: Path) -> None:
+    from arm_analysis.animation import write_animation as write_gif
+    gif = write_gif(recording, folder / "arm.gif")
+    print(f"animation: {gif}" if gif else "no animation: the recording has no /arm/markers (display_hz = 0?)",
+          file=sys.stderr)
+
+
+def cmd_play(args) -> int:
+    from arm_recording.player import play
+    return play(Path(args.path), args.rate, tuple(args.wait_for))
 
 
 def cmd_reindex(args) -> int:
@@ -200,6 +251,7 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario setting")
     r.add_argument("--out", help="bag directory to create (default bags/<scenario>_<time>...)")
     r.add_argument("--no-plots", action="store_true")
+    r.add_argument("--animation", action="store_true", help="also write arm.gif, the arm moving (from /arm/markers)")
     r.add_argument("--watch", action="store_true", help="live view: step rate, errors, currents, driver counters")
     r.set_defaults(func=cmd_run)
     w = sub.add_parser("watch", help="live view of a running stack in ROS_DOMAIN_ID N")
@@ -211,6 +263,7 @@ def parser() -> argparse.ArgumentParser:
                    help="the analysis window in simulated seconds [s] (default: the scenario's)")
     a.add_argument("--json", action="store_true")
     a.add_argument("--no-plots", action="store_true")
+    a.add_argument("--animation", action="store_true", help="also write arm.gif, the arm moving (from /arm/markers)")
     a.add_argument("--out", help="folder for this analysis's report and plots (default: <bag>/analysis_<time>/)")
     a.add_argument("--system", choices=system.names(), help="when the recording does not say")
     a.set_defaults(func=cmd_analyze)
@@ -218,6 +271,12 @@ def parser() -> argparse.ArgumentParser:
     sw = sub.add_parser("sweep", help="run a study's runs on Dask (resumable) and write one comparison")
     sweep_arguments(sw)
     sw.set_defaults(func=cmd_sweep)
+    pl = sub.add_parser("play", help="publish a recording's topics again with its /clock (as ros2 bag play)")
+    pl.add_argument("path", help="a bag directory or a .mcap file")
+    pl.add_argument("--rate", type=float, default=1.0, help="simulated seconds per wall second (default 1)")
+    pl.add_argument("--wait-for", metavar="TOPIC", action="append", default=[],
+                    help="start once TOPIC has a subscriber (repeatable)")
+    pl.set_defaults(func=cmd_play)
     ri = sub.add_parser("reindex", help="make a killed recording complete again (rosbags, ros2 bag)")
     ri.add_argument("path")
     ri.set_defaults(func=cmd_reindex)

@@ -21,15 +21,18 @@ import json
 import os
 import signal
 import sys
+import traceback
 
 import rclpy
 import rclpy.experimental
 import rclpy.signals
 from rclpy.task import Future
 
+from arm_common.errors import EXIT_RECORDING
 from arm_common.node_runtime import EXIT_BAD_PARAMETER, SPIN_TIMEOUT_S, NodeStartError
 from arm_common.system import node_factory
 
+EXIT_NODE_FAILED = 4
 EXIT_INTERRUPTED = 130
 
 
@@ -87,6 +90,15 @@ def _drain(executor, nodes: dict, signals: Signals) -> None:
         executor.spin_until_future_complete(recorder.finished, timeout_sec=SPIN_TIMEOUT_S)
 
 
+def failed_node(err: BaseException, nodes: dict) -> str:
+    """The name of the node whose method raised `err` (the innermost frame whose `self` is one of `nodes`)."""
+    culprit = "unknown"
+    for frame, _ in traceback.walk_tb(err.__traceback__):
+        owner = frame.f_locals.get("self")
+        culprit = next((name for name, node in nodes.items() if node is owner), culprit)
+    return culprit
+
+
 def run(manifest: list[dict]) -> int:
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     executor = rclpy.experimental.EventsExecutor()
@@ -104,12 +116,24 @@ def run(manifest: list[dict]) -> int:
         code = (sim.exit_code if sim.done else EXIT_INTERRUPTED) if sim is not None else 0
         if recorder is not None:
             _drain(executor, nodes, signals)
-            if sim is None:
-                code = recorder.exit_code
+            if sim is None or (code == 0 and recorder.exit_code == EXIT_RECORDING):
+                code = recorder.exit_code   # a recording fault (a full disk, lost messages) is the run's too
         return code
     except (NodeStartError, LookupError) as err:   # LookupError: an executable without a node_factory
         print(f"error: {err}", file=sys.stderr)
         return EXIT_BAD_PARAMETER
+    except Exception as err:   # raised in a node's callback: that node failed, as its own process would have
+        traceback.print_exc()
+        culprit = failed_node(err, nodes)
+        print(f"error: node '{culprit}' raised {type(err).__name__} in a callback: {err}; its neighbours "
+              "stop, the recorder closes the bag", file=sys.stderr, flush=True)
+        if (broken := nodes.pop(culprit, None)) is not None:   # it is in no state to close, nor to go on
+            executor.remove_node(broken)
+            broken.destroy_node()
+        if "recorder" in nodes and culprit != "recorder":
+            signals.seen.append(signal.SIGTERM)   # as if the launcher had stopped the container
+            _drain(executor, nodes, signals)
+        return EXIT_NODE_FAILED
     finally:
         for node in nodes.values():
             # As in a process of its own; the recorder always closes its bag.

@@ -5,10 +5,15 @@ participant holds the domain's port) and ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 parameter file. The `layout` (arm_bringup.layout) says which nodes share a process: a node alone runs its
 own executable, several run in a `composed` container (arm_bringup.composed) that reads a manifest of them.
 Each process has its own process group and a log file under `<bag>/logs/`, and is in pids.json and
-resources.json. The recorder's process starts first and the simulator's last; when the simulator's process
-ends, the other processes get SIGINT, and the recorder closes the bag once their publishers are gone (or,
-when one was killed, once every other process has exited and its queue is drained). SIGINT/SIGTERM to the
-launcher stop every process; a node or container that fails is named.
+resources.json. The recorder's process starts first and the simulator's last.
+
+Supervision (arm_bringup.supervision): the end of any process wakes the launcher at once (a pidfd each). A
+process that ends before the run does, in start-up, stepping or shutdown, ends the run (exit 4; 5 for the
+recorder), named with how it ended, the phase and the last lines of its log; a hung one is found by the
+time-outs of its phase. Then, and when the run ends well, the rest is stopped in order: the sim, the other
+nodes, and the recorder last, which drains its queue and closes the bag (after a good run it closes by
+itself once the run's publishers are gone). SIGINT/SIGTERM to the launcher stop the run the same way (exit
+130); a second one kills every process at once.
 """
 from __future__ import annotations
 
@@ -27,14 +32,17 @@ from pathlib import Path
 import yaml
 
 from arm_bringup import layout as process_layout
+from arm_bringup.supervision import (RECORDER_TIMEOUT_S, SHUTDOWN, STOP_TIMEOUT_S, ProcessWatch, SimLog,
+                                     describe_exit, hang_message, process_state, stopped_processes)
+from arm_common.errors import ArmError
 from arm_common.system import NodeSpec
 
 DOMAIN_RANGE = range(1, 101)
 LOCK_DIR = Path(os.environ.get("ARM_LOCK_DIR", "/tmp/arm_stack_domains"))
-STOP_TIMEOUT_S = 10.0
-RECORDER_TIMEOUT_S = 60.0
-DEAD_NODE_GRACE_S = 30.0
 EXIT_BAD_PARAMETER = 2
+EXIT_DIVERGED = 3
+EXIT_NODE_FAILED = 4
+EXIT_RECORDING = 5
 EXIT_INTERRUPTED = 130
 
 
@@ -122,6 +130,7 @@ class Proc:
     log: Path
     peak_rss_kb: int = 0
     cpu_s: float = 0.0
+    asked_to_stop: bool = False     # the launcher sent its stop signal (an end after it is not a fault)
 
     def sample_memory(self) -> None:
         """Peak resident memory (VmHWM) and CPU time (user + system) so far, read while the process lives."""
@@ -148,24 +157,16 @@ class Proc:
             except ProcessLookupError:
                 pass
 
-    def stop(self, timeout: float = STOP_TIMEOUT_S) -> int:
-        self.signal(signal.SIGINT)
-        try:
-            return self.popen.wait(timeout)
-        except subprocess.TimeoutExpired:
-            self.signal(signal.SIGKILL)
-            return self.popen.wait()
+    def ask_to_stop(self) -> None:
+        """SIGTERM to its process group: a node closes as on SIGINT, and one still importing Python ends
+        without a KeyboardInterrupt traceback in its log."""
+        self.asked_to_stop = True
+        self.signal(signal.SIGTERM)
 
     @staticmethod
-    def stop_all(procs: list["Proc"], timeout: float = STOP_TIMEOUT_S) -> None:
-        """SIGINT every one at once, then SIGKILL those still running after `timeout`."""
+    def kill_all(procs: list["Proc"]) -> None:
         for p in procs:
-            p.signal(signal.SIGINT)
-        deadline = time.monotonic() + timeout
-        for p in procs:
-            try:
-                p.popen.wait(max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
+            if p.popen.poll() is None:
                 p.signal(signal.SIGKILL)
                 p.popen.wait()
 
@@ -185,6 +186,9 @@ class LaunchResult:
     message: str = ""
     peak_rss_kb: dict = field(default_factory=dict)
     cpu_s: dict = field(default_factory=dict)
+    phase: str = ""          # where the run was when it ended (arm_bringup.supervision)
+    step: int = 0            # the last step the sim announced, of `steps`
+    steps: int = 0
 
 
 def node_environment(domain: int) -> dict:
@@ -212,6 +216,34 @@ def manifest_entry(spec: NodeSpec, params_file: Path) -> dict:
     return {"package": spec.package, "executable": spec.executable, "name": spec.name, "params": str(params_file)}
 
 
+class OutClaim:
+    """A run's hold on its bag directory for the length of the run (flock on `.<bag>.lock` beside it, released
+    even if the launcher is killed): a second run with the same --out is refused (exit 2) before it touches
+    anything, also while the first has not created the bag yet."""
+
+    def __init__(self, bag_dir: Path):
+        self.path = bag_dir.parent / f".{bag_dir.name}.lock"
+        bag_dir.parent.mkdir(parents=True, exist_ok=True)
+        self._handle = open(self.path, "a")
+        try:
+            fcntl.flock(self._handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._handle.close()
+            raise LaunchError(f"{bag_dir} is being written by another arm run: choose another --out",
+                              EXIT_BAD_PARAMETER) from None
+        if bag_dir.exists():
+            self._handle.close()
+            raise LaunchError(f"{bag_dir} exists already: choose another --out", EXIT_BAD_PARAMETER)
+
+    def release(self) -> None:
+        try:   # the lock file goes with the run, unless another run's file has replaced it meanwhile
+            if os.stat(self.path).st_ino == os.fstat(self._handle.fileno()).st_ino:
+                self.path.unlink()
+        except OSError:
+            pass
+        self._handle.close()
+
+
 def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
            domain: int | None = None, layout: str = "distributed", on_domain=None) -> LaunchResult:
     """Run the stack to completion. `progress(sim_log)` is called while the simulator runs.
@@ -220,9 +252,14 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
     per node, or containers (`composed` processes) of several nodes, with the same parameter files, topics and
     recording. on_domain(domain): called once the run's ROS_DOMAIN_ID is chosen, before any node starts.
     """
-    bag_dir = Path(bag_dir)
-    if bag_dir.exists():
-        raise LaunchError(f"{bag_dir} exists already; choose another --out")
+    claim = OutClaim(Path(bag_dir))
+    try:
+        return _launch_claimed(nodes, Path(bag_dir), run_info, progress, domain, layout, on_domain)
+    finally:
+        claim.release()
+
+
+def _launch_claimed(nodes, bag_dir: Path, run_info: dict, progress, domain, layout, on_domain) -> LaunchResult:
     work = bag_dir.parent / f".{bag_dir.name}.run"
     order = [recorder_spec(bag_dir, work / "run_info.json")] + nodes
     try:
@@ -275,31 +312,39 @@ def launch(nodes: list[NodeSpec], bag_dir: Path, run_info: dict, progress=None,
         (work / "pids.json").write_text(json.dumps({p.name: p.popen.pid for p in procs}))
         sim = next(p for p in procs if order[-1].name in p.nodes)
         rec = next(p for p in procs if order[0].name in p.nodes)
-        code, message = _supervise(procs, sim, rec, interrupted, progress)
-        sim_ended = sim.popen.poll() is not None
-        others = [p for p in procs if p is not rec]
-        Proc.stop_all(others)     # the sim too, when it did not end by itself
-        if not sim_ended or any(p.popen.returncode < 0 for p in others):
-            # The recorder waits for the sim's end of run and for the run's nodes to leave the DDS graph, where
-            # a killed one stays until its lease expires (about 20 s). Every node has exited: only drain.
-            rec.signal(signal.SIGINT)
-        try:
-            rec.popen.wait(RECORDER_TIMEOUT_S if not interrupted else STOP_TIMEOUT_S)
-        except subprocess.TimeoutExpired:
-            rec.stop()
+        sim_params = order[-1].params
+        code, message, sim_log = _supervise(procs, sim, rec, interrupted, progress,
+                                            float(sim_params.get("start_timeout_s", 60.0)))
+        # When the launcher knew how the run ends (benchmarks/fault_matrix.py reads the detection time from it).
+        (work / "supervision.json").write_text(json.dumps({"noticed_at": time.time(), "code": code,
+                                                           "phase": sim_log.phase, "message": message,
+                                                           "sim_end_read_at": sim_log.end_seen_at}))
+        code, message, shutdown_fault_at = _stop_in_order(procs, sim, rec, code, message, interrupted)
+        if shutdown_fault_at is not None:
+            (work / "supervision.json").write_text(json.dumps({"noticed_at": shutdown_fault_at, "code": code,
+                                                               "phase": SHUTDOWN, "message": message}))
         # A killed recorder leaves no MCAP summary: make the bag complete again (kept: the original). Whether it
         # did is the file's to say: a recorder that shares the sim's process exits with the sim's code.
         from arm_recording.reindex import reindex
         mcap = bag_dir / f"{bag_dir.name}_0.mcap"
-        lost, reindexed = reindex(bag_dir) if mcap.exists() else ("no recording", None)
+        try:
+            lost, reindexed = reindex(bag_dir) if mcap.exists() else ("no recording", None)
+        except ArmError as err:   # no room to reindex (a full disk): the bag stays as the recorder left it
+            lost, reindexed = "", None
+            message += f"\n{err}"
         rc = rec.popen.returncode
-        if reindexed is not None or rc < 0 or (len(rec.nodes) == 1 and rc not in (0, EXIT_INTERRUPTED)):
-            code = code or 1
-            who = "recorder" if rec.name == "recorder" else f"recorder (in {rec.label})"
-            message += f"\n{who} failed (exit {rc})" + (f"; bag reindexed: {lost}" if lost else "")
-        return _result(procs, code, message, lease.domain, t0, work)
+        who = "recorder" if rec.name == "recorder" else f"recorder (in {rec.label})"
+        if rec.asked_to_stop and rc in (0, EXIT_INTERRUPTED, -signal.SIGTERM):
+            if reindexed is not None:   # stopped while still starting, before it could close the bag
+                message += f"\n{who} stopped before it closed the bag; bag reindexed: {lost}"
+        elif reindexed is not None or (len(rec.nodes) == 1 and rc not in (0, EXIT_INTERRUPTED)):
+            code = code or EXIT_RECORDING
+            message += f"\n{who} failed ({describe_exit(rc)})" + (f"; bag reindexed: {lost}" if lost else "")
+        result = _result(procs, code, message, lease.domain, t0, work)
+        result.phase, result.step, result.steps = sim_log.phase, sim_log.step, sim_log.steps
+        return result
     finally:
-        Proc.stop_all(procs, 2.0)
+        Proc.kill_all(procs)
         for s, h in old.items():
             signal.signal(s, h)
         lease.release()
@@ -316,41 +361,140 @@ def _result(procs: list[Proc], code: int, message: str, domain: int, t0: float, 
     return result
 
 
-def _supervise(procs: list[Proc], sim: Proc, rec: Proc, interrupted: list, progress) -> tuple[int, str]:
-    """Wait for the simulator's process. A process that rejects its parameters stops the launch; one that
-    dies mid-run is named, and the run is left to end by itself (the driver's watchdog and the simulator do
-    that) for up to DEAD_NODE_GRACE_S before the launcher stops it."""
-    dead: dict[str, tuple[int, float]] = {}
-    while True:
-        if interrupted:
-            for p in reversed(procs):
-                if p is not rec:
-                    p.signal(signal.SIGINT)
-            rec.signal(signal.SIGINT)
-            return EXIT_INTERRUPTED, f"interrupted by signal {interrupted[0]}"
-        for p in procs:
-            rc = p.popen.poll()
-            if rc is None or p is sim:
-                continue
-            if rc == EXIT_BAD_PARAMETER:
-                return EXIT_BAD_PARAMETER, f"{p.label} rejected its parameters:\n{p.tail(5)}"
-            if p is rec and rc == 0:
-                continue      # a recorder beside other nodes closes the bag once the sim has reported the end
-            if sim.popen.poll() is None and p.label not in dead:
-                dead[p.label] = (rc, time.monotonic())
-        died = "".join(f"\n{n} exited with code {rc} before the run ended" for n, (rc, _) in dead.items())
-        rc = sim.popen.poll()
-        if rc is not None:
-            if rc == 0 and not dead:
-                return 0, "run complete"
-            if rc == EXIT_BAD_PARAMETER:
-                return rc, f"{sim.label} rejected its parameters:\n{sim.tail(5)}"
-            who = "sim" if len(sim.nodes) == 1 else f"sim (in {sim.label})"
-            return rc or 1, f"{who} exited with code {rc}:\n{sim.tail(3)}{died}"
-        if dead and time.monotonic() - min(t for _, t in dead.values()) > DEAD_NODE_GRACE_S:
-            return 1, f"the run did not end by itself{died}"
-        for p in procs:
-            p.sample_memory()
-        if progress is not None:
-            progress(sim.log)
-        time.sleep(0.1)
+def _supervise(procs: list[Proc], sim: Proc, rec: Proc, interrupted: list, progress,
+               start_timeout_s: float) -> tuple[int, str, SimLog]:
+    """Wait until the sim's process ends, a process ends before it, a time-out finds a hung one, or a signal.
+
+    Every process's end wakes the wait at once (a pidfd each: arm_bringup.supervision). The message names
+    the process, how it ended, the phase and the last lines of its log."""
+    watch = ProcessWatch(procs)
+    started_at = time.monotonic()
+    sim_log = SimLog(sim.log, started_at)
+    try:
+        while True:
+            ended = watch.wait(0.1)
+            now = time.monotonic()
+            sim_log.read(now)
+            if interrupted:
+                return EXIT_INTERRUPTED, f"interrupted by {signal.Signals(interrupted[0]).name}", sim_log
+            for p in ended:
+                verdict = _ended(p, sim, rec, sim_log)
+                if verdict is not None:
+                    code, message = verdict
+                    if code == EXIT_NODE_FAILED:   # the sim's time-out or a node's end: name what is stopped
+                        message = "\n".join([message, *stopped_processes(procs)])
+                    return code, message, sim_log
+            if (hung := hang_message(sim_log, now, started_at, start_timeout_s)) is not None:
+                return EXIT_NODE_FAILED, "\n".join([hung, *stopped_processes(procs)]), sim_log
+            for p in procs:
+                p.sample_memory()
+            if progress is not None:
+                progress(sim.log)
+    finally:
+        watch.close()
+
+
+def _ended(p: Proc, sim: Proc, rec: Proc, sim_log: SimLog) -> tuple[int, str] | None:
+    """What the end of process `p` while the sim runs means for the run; None: nothing (a recorder that shares
+    its process with other nodes closes once the sim has reported the end)."""
+    rc = p.popen.returncode
+    if rc == EXIT_BAD_PARAMETER:
+        return EXIT_BAD_PARAMETER, f"{p.label} rejected its parameters:\n{p.tail(5)}"
+    if p is sim and rc == 0:
+        return 0, "run complete"
+    if p is sim and rc in (EXIT_DIVERGED, EXIT_NODE_FAILED):   # the sim's own verdict, with its reason
+        who = "sim" if len(sim.nodes) == 1 else f"sim (in {sim.label})"
+        reason = sim_log.end_reason() or f"the last lines of its log {sim.log}:\n{indent(sim.tail(5))}"
+        return rc, f"{who} ended the run with exit code {rc}: {reason}"
+    if p is rec and rc == 0 and sim_log.phase == SHUTDOWN:
+        return None
+    return EXIT_RECORDING if p is rec else EXIT_NODE_FAILED, (f"{p.label} ended during {sim_log.where()}: {describe_exit(rc)}; the last "
+                              f"lines of its log {p.log}:\n{indent(p.tail(5))}")
+
+
+def _failed_in_shutdown(p: Proc, rec: Proc) -> bool:
+    """Whether a process ended badly after the sim's end: by itself (only the recorder may, with 0), or
+    otherwise than as the launcher's stop signal makes it (0, 130, or SIGTERM before rclpy handles it)."""
+    rc = p.popen.returncode
+    if rc is None or (p.asked_to_stop and rc in (0, EXIT_INTERRUPTED, -signal.SIGTERM)):
+        return False
+    return not (p is rec and rc == 0)
+
+
+def indent(text: str) -> str:
+    return "\n".join(f"  | {line}" for line in text.splitlines()) or "  | (empty)"
+
+
+def _stop_in_order(procs: list[Proc], sim: Proc, rec: Proc, code: int, message: str,
+                   interrupted: list) -> tuple[int, str, float | None]:
+    """Stop what still runs: the sim first (the loop), then the other nodes, the recorder last (it drains its
+    queue and closes the bag). A process that does not stop within its time-out is killed and named; after a
+    run the sim completed, one that ends badly is named as it ends (pidfds: at once). A second SIGINT/SIGTERM
+    while stopping kills every process at once (the bag is then reindexed). Returns (code, message, the
+    wall time the first fault of the shutdown was known, or None)."""
+    faults: list[str] = []
+    noticed: list[float] = []
+    faulty: list[Proc] = []
+    watch = ProcessWatch([p for p in procs if p.popen.poll() is None])
+    shutdown_faults = code == 0 and not interrupted
+
+    def failed_now(p: Proc) -> None:
+        if shutdown_faults and p is not sim and _failed_in_shutdown(p, rec):
+            how = "by itself" if not p.asked_to_stop else "while it stopped"
+            faults.append(f"{p.label} ended {how} during shutdown (after the last step): "
+                          f"{describe_exit(p.popen.returncode)}; the last lines of its log {p.log}:\n"
+                          f"{indent(p.tail(5))}")
+            noticed.append(time.time())
+            faulty.append(p)
+
+    def wait(group: list[Proc], timeout_s: float) -> None:
+        deadline = time.monotonic() + timeout_s
+        while (any(p.popen.returncode is None for p in group) and time.monotonic() < deadline
+               and len(interrupted) < 2):
+            for p in watch.wait(min(0.1, max(0.0, deadline - time.monotonic()))):
+                failed_now(p)
+
+    def stop(group: list[Proc], timeout_s: float = STOP_TIMEOUT_S) -> None:
+        for p in group:
+            p.ask_to_stop()
+        wait(group, timeout_s)
+        for p in group:
+            if p.popen.returncode is None:
+                if len(interrupted) < 2:
+                    state = " (process state T: SIGSTOP)" if process_state(p.popen.pid) in ("T", "t") else ""
+                    faults.append(f"{p.label} did not stop within {timeout_s:g} s of the stop signal{state}: "
+                                  "killed")
+                    noticed.append(time.time())
+                    faulty.append(p)
+                p.signal(signal.SIGKILL)
+                p.popen.wait()
+
+    try:
+        for p in procs:      # those that ended between the supervision's last look and now
+            if p.popen.returncode is not None and p is not sim:
+                failed_now(p)
+        others = [p for p in procs if p is not rec and p is not sim]
+        if sim is not rec:
+            stop([sim])
+        stop(others)
+        if rec.popen.returncode is None and code == 0 and not interrupted:
+            # The recorder closes once the sim has reported the end and the run's publishers left the graph.
+            wait([rec], RECORDER_TIMEOUT_S)
+            if rec.popen.returncode is None and len(interrupted) < 2:
+                faults.append(f"{rec.label} did not close the bag within {RECORDER_TIMEOUT_S:g} s of the run's end")
+                noticed.append(time.time())
+                faulty.append(rec)
+        if rec.popen.returncode is None:
+            stop([rec])     # it drains its queue and closes the bag
+        for p in watch.wait(0.0):   # ended, and reaped by a signal's poll() before the watch reported them
+            failed_now(p)
+    finally:
+        watch.close()
+    if len(interrupted) >= 2:
+        return EXIT_INTERRUPTED, message + "\na second signal: every process was killed at once", None
+    if faults:
+        if code == 0:   # only the recorder failed: a recording fault (5), else a node failed (4)
+            code = EXIT_RECORDING if all(p is rec for p in faulty) else EXIT_NODE_FAILED
+            message = "the sim completed every step; then"
+        message += "\n" + "\n".join(faults)
+    return code, message, min(noticed) if noticed else None

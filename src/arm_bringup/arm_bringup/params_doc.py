@@ -27,7 +27,7 @@ from arm_common.parameters import Param, ParameterError, check
 
 COMMAND = "python -m arm_bringup.params_doc docs/parameters.md"
 # Where the launch settings may be declared as Params; until they are, FALLBACK_LAUNCH describes them.
-LAUNCH_MODULES = ("arm_common.system", "arm_bringup.layout", "arm_bringup.launcher")
+LAUNCH_MODULES = ("arm_common.system", "arm_bringup.layout", "arm_bringup.launcher", "arm_bringup.foxglove_settings")
 FALLBACK_LAUNCH = {
     "compose": Param("compose", "bool", False, "true: the alias of layout=composed"),
     "layout": Param("layout", "str", "distributed", "which nodes share a process: distributed (a process per node), "
@@ -199,7 +199,9 @@ def table(schema, values: dict | None = None, scenario: str = "") -> list[str]:
         head, rule = head + f" in `{scenario}` |", rule + "---|"
     rows = [head, rule]
     for p in schema:
-        row = f"| `{p.name}` | {p.type} | {code(p.default)} | {cell(p.unit)} | {allowed(p)} | {cell(p.description)} |"
+        live = " **Live** (`ros2 param set` while it runs)." if p.live else ""
+        row = (f"| `{p.name}` | {p.type} | {code(p.default)} | {cell(p.unit)} | {allowed(p)} | "
+               f"{cell(p.description)}{live} |")
         if values is not None:
             row += f" {code(values[p.name]) if values.get(p.name, p.default) != p.default else ''} |"
         rows.append(row)

@@ -13,7 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from arm_common import scenarios, system
+from arm_common import run_description, scenarios, system
 from arm_bringup.launcher import write_params_file
 from arm_common.system import NodeSpec
 
@@ -27,7 +27,7 @@ def node_specs(scenario_name: str, overrides: dict | None = None, bag: str | Non
     scn = scenarios.load(scenario_name)
     if overrides:
         scn = scn.with_overrides(dict(overrides))
-    nodes = system.resolve(scn.system, scn.settings)
+    nodes = run_description.describe_run(system.resolve(scn.system, scn.settings), scn)
     recorder = NodeSpec("arm_recording", "recorder", "recorder", {"bag": bag or default_bag(scn.name)})
     return [recorder] + nodes
 

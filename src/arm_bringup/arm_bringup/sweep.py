@@ -1,8 +1,8 @@
 """`arm sweep NAME`: a study's runs on a Dask cluster, resumable, then one comparison built from their reports.
 
 A study (arm_analysis.study) offers `runs(sets) -> list[SweepRun]` and `summarize(reports, failures, out_dir[,
-sets]) -> str`. Every run is submitted to a `distributed` Client: an embedded LocalCluster (threads in this
-process over the in-process transport; only its status page listens, on 127.0.0.1) or, with `--scheduler
+sets][, progress]) -> str`. Every run is submitted to a `distributed` Client: an embedded LocalCluster (threads in
+this process over the in-process transport; only its status page listens, on 127.0.0.1) or, with `--scheduler
 tcp://HOST:PORT`, an existing cluster whose workers run the same install (checked: their code version).
 At most `--jobs` runs are out at a time (default: the cores here, or the cluster's threads).
 
@@ -16,8 +16,8 @@ A run is identified by a hash of its scenario, its settings after overrides and 
 the project's installed sources and the numerics libraries' versions). A run whose report.json carries the
 same hash and a final outcome (exit 0, or 3: diverged, a deterministic result in lockstep) is skipped when the
 sweep is started again with the same `--results`. summary.md and summary.json are made from the reports alone.
-SIGINT: no new run starts, the running ones are stopped and marked interrupted (never given to the study),
-the summary of what finished is written, and the exit code is 130.
+SIGINT or SIGTERM: no new run starts, the running ones are stopped and marked interrupted (never given to the
+study), the summary of what finished is written, and the exit code is 130.
 """
 from __future__ import annotations
 
@@ -301,23 +301,44 @@ class SweepResult:
 
 
 class _Interrupt:
-    """SIGINT while a sweep runs: the first asks it to stop, a second stops waiting for the runs."""
+    """SIGINT or SIGTERM while a sweep runs: the first asks it to stop, a second stops waiting for the runs."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
     def __init__(self):
         self.count = 0
-        self.old = None
+        self.old = {}
 
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
-            self.old = signal.signal(signal.SIGINT, self._handler)
+            self.old = {s: signal.signal(s, self._handler) for s in self.SIGNALS}
         return self
 
     def _handler(self, signum, frame):
         self.count += 1
 
     def __exit__(self, *exc):
+        for s, old in self.old.items():
+            signal.signal(s, old)
+
+
+class _TerminateAsInterrupt:
+    """SIGTERM outside the runs (starting the cluster, writing the summary) ends the sweep as Ctrl-C does, with
+    its line of what was kept, instead of killing it without a word."""
+
+    def __enter__(self):
+        self.old = None
+        if threading.current_thread() is threading.main_thread():
+            self.old = signal.signal(signal.SIGTERM, self._handler)
+        return self
+
+    @staticmethod
+    def _handler(signum, frame):
+        raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
         if self.old is not None:
-            signal.signal(signal.SIGINT, self.old)
+            signal.signal(signal.SIGTERM, self.old)
 
 
 def _client(scheduler: str | None, jobs: int | None):
@@ -429,8 +450,9 @@ def run_sweep(name: str, out_dir: Path, jobs: int | None = None, sets: dict | No
     failures = {n: e["problem"] for n, e in ledger.entries.items() if e["status"] == "failed"}
     if results != out_dir:
         _links(out_dir, results, reports)
+    progress(f"writing the summary of {len(reports)} reports to {out_dir / 'summary.md'}...")
     summary = _write_summary(sweep, name, runs, reports, failures, ledger, out_dir, results, sets, version,
-                             jobs_used, wall, where, interrupted)
+                             jobs_used, wall, where, interrupted, progress)
     return SweepResult(summary, failures, interrupted, ledger)
 
 
@@ -452,7 +474,7 @@ def _drive(client, todo, hashes, version, results, plots, jobs, stop, stop_name,
             interrupted_at = time.monotonic()
             stop.set()
             queue.clear()
-            progress(f"interrupted: stopping {len(pending)} running runs (SIGINT again: do not wait for them)")
+            progress(f"interrupted: stopping {len(pending)} running runs (signal again: do not wait for them)")
         if interrupted_at is not None and (sigint.count > 1 or time.monotonic() - interrupted_at > STOP_GRACE_S):
             client.cancel(list(pending))
             for run in pending.values():
@@ -493,8 +515,9 @@ def _drive(client, todo, hashes, version, results, plots, jobs, stop, stop_name,
 
 
 def _write_summary(sweep, name, runs, reports, failures, ledger, out_dir, results, sets, version, jobs, wall,
-                   where, interrupted) -> Path:
-    kwargs = {"sets": sets} if "sets" in inspect.signature(sweep.summarize).parameters else {}
+                   where, interrupted, progress=print) -> Path:
+    accepted = inspect.signature(sweep.summarize).parameters
+    kwargs = {k: v for k, v in (("sets", sets), ("progress", progress)) if k in accepted}
     try:
         text = sweep.summarize(reports, failures, out_dir, **kwargs)
     except Exception as err:
@@ -556,6 +579,7 @@ def _resume_command(args, out: Path, results: Path) -> str:
 
 def cmd_sweep(args) -> int:
     from arm_common.paths import bags_dir
+    out = results = None
     try:
         sets = scenarios.parse_sets(args.set or [])
         options = {k: getattr(args, k) for k in ("samples", "seed") if getattr(args, k) is not None}
@@ -566,12 +590,19 @@ def cmd_sweep(args) -> int:
         sets.update(options)
         out = Path(args.out) if args.out else bags_dir() / f"{args.name}_{time.strftime('%Y%m%d-%H%M%S')}"
         results = Path(args.results) if args.results else out
-        result = run_sweep(args.name, out, args.jobs, sets, plots=not args.no_plots,
-                           progress=lambda line: print(line, file=sys.stderr, flush=True),
-                           scheduler=args.scheduler, results=results)
+        with _TerminateAsInterrupt():
+            result = run_sweep(args.name, out, args.jobs, sets, plots=not args.no_plots,
+                               progress=lambda line: print(line, file=sys.stderr, flush=True),
+                               scheduler=args.scheduler, results=results)
     except (ValueError, FileNotFoundError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:   # before the runs, or while the summary was written (the runs had ended)
+        if results is None:
+            return EXIT_INTERRUPTED
+        print(f"interrupted outside the runs: every finished run is kept in {results}; the same command skips "
+              f"them and writes the summary: {_resume_command(args, out, results)}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     print(result.summary.read_text())
     if result.interrupted:
         kept = result.ledger.count("complete") + result.ledger.count("failed")

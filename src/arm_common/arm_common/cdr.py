@@ -206,6 +206,17 @@ def encode_clock(t_ns: int) -> bytes:
 
 
 # -- reading ----------------------------------------------------------------------------------------------
+def checked_layout(layout_of, data: bytes) -> Layout:
+    """`layout_of(data)`, with every way bytes can fail to be that message one error: ValueError."""
+    try:
+        layout = layout_of(data)
+    except (struct.error, UnicodeDecodeError, IndexError) as err:
+        raise ValueError(f"malformed CDR ({len(data)} bytes): {err}") from err
+    if any(o + 8 * n > len(data) for o, n in layout.arrays):
+        raise ValueError(f"malformed CDR ({len(data)} bytes): an array runs past the end")
+    return layout
+
+
 class LayoutCache:
     """The layouts of one topic's messages, found once and then recognised by their structure bytes."""
 
@@ -219,12 +230,7 @@ class LayoutCache:
         for layout, ranges, parts in self._known.get(len(data), ()):
             if all(data[a:b] == p for (a, b), p in zip(ranges, parts)):
                 return layout
-        try:
-            layout = self._layout_of(data)
-        except (struct.error, UnicodeDecodeError, IndexError) as err:
-            raise ValueError(f"malformed CDR ({len(data)} bytes): {err}") from err
-        if any(o + 8 * n > len(data) for o, n in layout.arrays):
-            raise ValueError(f"malformed CDR ({len(data)} bytes): an array runs past the end")
+        layout = checked_layout(self._layout_of, data)
         ranges = layout.structure()
         entries = self._known.setdefault(len(data), [])
         if len(entries) < self.LIMIT:

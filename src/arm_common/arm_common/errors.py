@@ -29,6 +29,13 @@ class ArmError(Exception):
         self.exit_code = exit_code
 
 
+class Interrupted(ArmError):
+    """SIGINT or SIGTERM stopped the work: `message` says what was kept and how to go on (exit 130)."""
+
+    def __init__(self, message: str):
+        super().__init__(message, EXIT_INTERRUPTED)
+
+
 class RecordingUnreadable(ArmError):
     """A path that holds no readable recording: not MCAP, empty, or a folder without one (exit 2)."""
 
@@ -73,6 +80,9 @@ def run_guarded(command: str, func) -> int:
     except BrokenPipeError:   # `arm list | head`: the reader left, nothing is wrong
         sys.stdout = open(os.devnull, "w")
         return 0
+    except Interrupted as err:
+        print(f"arm {command}: interrupted: {err}", file=sys.stderr)
+        return err.exit_code
     except ArmError as err:
         print(f"arm {command}: error: {err}", file=sys.stderr)
         return err.exit_code

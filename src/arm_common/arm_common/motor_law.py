@@ -9,6 +9,7 @@ for τ ∈ [0, Ts): setpoint-plus-gains commands, as real drives execute between
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,7 +34,7 @@ class MotorLaw:
 
     def current_at(self, x: np.ndarray, tau: float) -> np.ndarray:
         U = self.unclipped_current(x, tau)
-        if np.isfinite(self.current_limit):
+        if math.isfinite(self.current_limit):   # math's, not numpy's: this runs at every sub-step
             U = np.clip(U, -self.current_limit, self.current_limit)
         return U
 

@@ -10,6 +10,7 @@ return to Python after each event.
 from __future__ import annotations
 
 import sys
+import time
 from typing import Callable, Iterable
 
 import rclpy
@@ -22,9 +23,9 @@ from rclpy.parameter import Parameter
 from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from arm_common import cdr
+from arm_common import cdr, run_description
 from arm_common.lockstep import StepResponder
-from arm_common.parameters import Counters, Param, ParameterError, validate
+from arm_common.parameters import Counters, Param, ParameterError, check_change, validate
 from arm_common.readiness import PUBLISHES_KEY, READY_TOPIC, parse_publishes, publishes_value
 
 # Every data topic of a run: reliable, so lockstep never loses a step; transient-local with a deep history,
@@ -32,7 +33,11 @@ from arm_common.readiness import PUBLISHES_KEY, READY_TOPIC, parse_publishes, pu
 RUN_QOS_DEPTH = 1000
 RUN_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      history=HistoryPolicy.KEEP_LAST, depth=RUN_QOS_DEPTH)
+# The run's description: few messages, kept for any reader that joins late (like /robot_description).
+DESCRIPTION_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                             history=HistoryPolicy.KEEP_LAST, depth=run_description.DEPTH)
 EXIT_BAD_PARAMETER = 2
+EXIT_INTERRUPTED = 130
 SPIN_TIMEOUT_S = 0.05
 
 _TYPE_OF = {"float": Parameter.Type.DOUBLE, "int": Parameter.Type.INTEGER, "bool": Parameter.Type.BOOL,
@@ -41,7 +46,12 @@ _TYPE_OF = {"float": Parameter.Type.DOUBLE, "int": Parameter.Type.INTEGER, "bool
 
 
 class NodeStartError(RuntimeError):
-    """A node cannot start with the parameters it was given (exit code 2)."""
+    """A node cannot start: with the parameters it was given (exit code 2), or `exit_code` (the recorder's
+    disk: 5)."""
+
+    def __init__(self, message: str, exit_code: int = 2):
+        super().__init__(message)
+        self.exit_code = exit_code
 
 
 def _plain(value):
@@ -61,9 +71,15 @@ def declare_parameters(node: Node, schema: Iterable[Param]) -> dict:
         values = validate(schema, overrides)
     except ParameterError as err:
         raise NodeStartError(f"{node.get_name()}: {err}") from err
+    from rcl_interfaces.msg import ParameterDescriptor
     for p in schema:
-        node.declare_parameter(p.name, values[p.name], ignore_override=True)
+        # Read-only unless live: `ros2 param set` then refuses it with the reason instead of a silent no-op.
+        descriptor = ParameterDescriptor(description=p.description + (f" [{p.unit}]" if p.unit else ""),
+                                         additional_constraints="allowed " + p.allowed(), read_only=not p.live)
+        node.declare_parameter(p.name, values[p.name], descriptor, ignore_override=True)
         assert node.get_parameter(p.name).type_ == _TYPE_OF[p.type] or p.type.endswith("array")
+    if isinstance(node, LockstepNode):
+        node.describe(schema, values)
     return values
 
 
@@ -80,6 +96,46 @@ class LockstepNode(Node):
         self.finished = Future()   # completed when the node is done: it ends the executor's spin at once
         self.exit_code = 0
         self.malformed = Counters()   # per topic: received bytes that are not the topic's CDR
+        self.pending_parameters: dict = {}   # live changes accepted, to take effect at the next step
+
+    # -- the node's description and its live parameters (arm_common.run_description) -------------------
+    def describe(self, schema: tuple[Param, ...], values: dict) -> None:
+        """Publish the node's resolved parameters on /arm/run_description and accept changes to the live ones."""
+        from std_msgs.msg import String
+        self._schema, self._described = schema, dict(values)
+        self._live = [p.name for p in schema if p.live]
+        self.description_pub = self.create_publisher(String, run_description.TOPIC, DESCRIPTION_QOS)
+        self.description_pub.publish(String(data=run_description.message(self.get_name(), values, self._live)))
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    def check_parameters(self, cfg: dict) -> None:
+        """Raise ValueError when a configuration with a live change cannot run (a node's own rule)."""
+
+    def apply_parameters(self, changes: dict) -> None:
+        """Act on live changes at a step boundary (`self.cfg` already holds them)."""
+
+    def _on_set_parameters(self, params):
+        from rcl_interfaces.msg import SetParametersResult
+        try:
+            changes = {p.name: check_change(self._schema, p.name, _plain(p.value)) for p in params}
+            self.check_parameters({**self.cfg, **self.pending_parameters, **changes})
+        except (ParameterError, ValueError) as err:
+            return SetParametersResult(successful=False, reason=f"{self.get_name()}: {err}")
+        self.pending_parameters.update(changes)
+        self.get_logger().info(f"live change {changes}: takes effect at the next step")
+        return SetParametersResult(successful=True)
+
+    def step_boundary(self, stamp_ns: int) -> None:
+        """Call before computing the step of `stamp_ns`: pending live changes take effect here, and the
+        description says from which step (the analysis knows when)."""
+        if not self.pending_parameters:
+            return
+        from std_msgs.msg import String
+        changes, self.pending_parameters = self.pending_parameters, {}
+        self.cfg.update(changes)
+        self.apply_parameters(changes)
+        self.description_pub.publish(String(data=run_description.message(
+            self.get_name(), self.cfg, self._live, changed_at_ns=int(stamp_ns), changed=changes)))
 
     def on_built(self) -> None:
         """Called once the node is built, so every endpoint of it exists: announce it (the recorder defers)."""
@@ -101,6 +157,11 @@ class LockstepNode(Node):
             value = next((v.value for v in msg.values if v.key == PUBLISHES_KEY), "")
             callback(msg.name, parse_publishes(value))
         return self.create_subscription(DiagnosticStatus, READY_TOPIC, on_ready, RUN_QOS)
+
+    def exit_code_when_stopped(self) -> int:
+        """The exit code when SIGINT/SIGTERM stopped the node (as `ros2 launch` and `arm run` stop the others
+        once the sim has ended the run): 0, it stopped as asked. The sim says 130 if its run was cut short."""
+        return 0
 
     def malformed_counts(self) -> dict[str, int]:
         """The malformed-message counters as /diagnostics values (``malformed <topic>``)."""
@@ -150,11 +211,14 @@ class LockstepNode(Node):
         return self.create_subscription(msg_type, topic, on_raw, qos, raw=True)
 
     def close(self, ack_timeout_s: float = 3.0) -> None:
-        """Before the process exits, let subscribers (the recorder above all) acknowledge what was sent."""
+        """Before the process exits, let subscribers (the recorder above all) acknowledge what was sent, for
+        `ack_timeout_s` in all: a stopped subscriber (SIGSTOP) never acknowledges, and a wait per publisher
+        would hold the end of the run for that long times the number of publishers."""
         if not rclpy.ok():
             return
+        deadline = time.monotonic() + ack_timeout_s
         for pub in self.publishers:
-            pub.wait_for_all_acked(Duration(seconds=ack_timeout_s))
+            pub.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic())))
 
 
 def spin_until_done(executor, node: LockstepNode, interrupted: Callable[[], bool] = lambda: False) -> None:
@@ -185,12 +249,17 @@ def run_node(factory: Callable[[], LockstepNode], args=None, own_signals: bool =
         executor.add_node(node)
         node.on_built()
         spin_until_done(executor, node)
-        return node.exit_code
+        return node.exit_code if node.done else node.exit_code_when_stopped()
     except NodeStartError as err:
         print(f"error: {err}", file=sys.stderr)
-        return EXIT_BAD_PARAMETER
+        return err.exit_code
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 130
+        return EXIT_INTERRUPTED if node is None else node.exit_code_when_stopped()
+    except Exception:
+        if not rclpy.ok():
+            # SIGINT/SIGTERM shut rclpy down while a callback was publishing: a stop that was asked for.
+            return EXIT_INTERRUPTED if node is None else node.exit_code_when_stopped()
+        raise
     finally:
         if node is not None:
             node.close()

@@ -33,6 +33,7 @@ class Param:
     choices: tuple = ()
     length: int | None = None         # required length of an array ('' arrays allowed when None)
     allow_inf: bool = False           # +inf as "unlimited"
+    live: bool = False                # may change while the node runs (`ros2 param set`); else read-only
 
     def __post_init__(self):
         if self.type not in TYPES:
@@ -106,6 +107,19 @@ def validate(schema: Iterable[Param], values: dict) -> dict:
         if name not in known:
             raise ParameterError(name, values[name], "a declared parameter: " + ", ".join(sorted(known)))
     return {p.name: check(p, values.get(p.name, p.default)) for p in schema}
+
+
+def check_change(schema: Iterable[Param], name: str, value: Any) -> Any:
+    """A change asked for while the node runs: the value checked like a start-up one, and only for a
+    parameter declared `live` (the others are read-only). ParameterError says why not."""
+    known = {p.name: p for p in schema}
+    if name not in known:
+        raise ParameterError(name, value, "a declared parameter: " + ", ".join(sorted(known)))
+    p = known[name]
+    if not p.live:
+        raise ParameterError(name, value, "no change while the node runs (read-only); live parameters: "
+                             + (", ".join(q.name for q in known.values() if q.live) or "none"))
+    return check(p, value)
 
 
 def markdown_table(schema: Iterable[Param]) -> str:

@@ -22,6 +22,9 @@ Fields (all but `name`, `description` and `joint_names` are import paths):
   scenarios       the (ament) package whose `scenarios/` folder holds the system's scenario files
   sweeps          {sweep name: import path of a study object (arm_analysis.study)}
   conformance     the settings of the short scenario that the conformance suite runs in every layout
+  geometry        optional: config dict -> figure_of(positions) -> arm_common.arm_figure.ArmFigure, how the arm
+                  looks at the /joint_states positions (the sim's 3D markers, the report's animation); a
+                  system without one publishes no markers
 """
 from __future__ import annotations
 
@@ -34,7 +37,7 @@ from arm_common.parameters import validate
 
 ENTRY_POINT_GROUP = "arm.systems"
 # Settings that choose how a run is placed and launched, not what a node does: no node gets them.
-LAUNCH_SETTINGS = ("compose", "layout")
+LAUNCH_SETTINGS = ("compose", "layout", "foxglove", "foxglove_host", "foxglove_port")
 
 
 @dataclass(frozen=True)
@@ -68,6 +71,7 @@ class System:
     scenarios: str
     sweeps: dict = field(default_factory=dict)
     conformance: Conformance | None = None
+    geometry: str = ""
 
     def load(self, what: str):
         """The object behind one of the import-path fields (`plant`, `nodes`, `twin`, `report`...)."""
@@ -80,6 +84,10 @@ class System:
         """The nodes of a run with validated parameters (ParameterError names the first bad one)."""
         nodes = self.load("nodes")({k: v for k, v in settings.items() if k not in LAUNCH_SETTINGS})
         return [replace(n, params=validate(n.schema, n.params)) for n in nodes]
+
+    def figure_function(self, config: dict):
+        """positions -> ArmFigure for this configuration (the `geometry` field), or None without one."""
+        return self.load("geometry")(config) if self.geometry else None
 
     def simulate(self, settings: dict):
         """The run of these settings without middleware (the twin): an arm_sim.twin.TwinRun."""

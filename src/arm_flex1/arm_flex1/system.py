@@ -94,6 +94,7 @@ SYSTEM = System(
     nodes="arm_flex1.system:flex1_nodes",
     twin="arm_flex1.system:flex1_twin",
     report="arm_flex1.report",
+    geometry="arm_flex1.geometry:geometry",
     scenarios="arm_flex1",
     sweeps={"flex1-weights": "arm_flex1.study:SWEEP"},
     conformance=Conformance("flex1-step", {"duration": 0.2}, {"Ts": 0.005}),

@@ -97,6 +97,7 @@ class CurrentDriverNode(LockstepNode):
             self.pub.publish(got)
         if status != "complete":
             return
+        self.step_boundary(stamp)
         self.publish_step(stamp, *self.driver.compose(got["feedback"], got.get("feedforward"), got["state"]))
         self.watchdog.answered(stamp)
         if (due := self.driver.report_due(self.cfg["diagnostics_every"])) is not None:
@@ -104,6 +105,13 @@ class CurrentDriverNode(LockstepNode):
             if rejected:
                 self.get_logger().warning(f"rejected command at stamp {stamp}: {text}")
             self.publish_diagnostics(stamp, WARN if rejected else OK, text)
+
+    def apply_parameters(self, changes: dict) -> None:
+        """Live limits and watchdog: the law's config and the watchdog read them from this step on."""
+        config = self.driver.driver.config
+        for name in ("current_limit", "slew_rate", "reject_above"):
+            setattr(config, name, self.cfg[name])
+        self.watchdog.timeout_s = self.cfg["watchdog_s"]
 
     def publish_diagnostics(self, stamp, level, text):
         values = {"steps": self.driver.steps, **self.driver.counters.values, **self.join.counters.values,

@@ -19,8 +19,6 @@ import numpy as np
 from arm_common.motor_law import MotorLaw
 from arm_common.parameters import Counters
 
-ON_REJECT = ("hold", "zero")
-
 
 @dataclass
 class DriverConfig:
@@ -40,7 +38,7 @@ class CurrentDriver:
 
     def _bad(self, name: str, values) -> str:
         arr = np.asarray(values, dtype=float)
-        largest = float(np.abs(arr).max(initial=0.0))
+        largest = float(np.maximum.reduce(np.abs(arr), axis=None, initial=0.0))   # five calls a step: no wrapper
         if largest < math.inf and largest <= self.config.reject_above:   # NaN fails both: checked below
             return ""
         if not np.all(np.isfinite(arr)):
@@ -73,10 +71,12 @@ class CurrentDriver:
         if feedback is not None and feedback.gain is not None:
             parts.update({"feedback.gain": feedback.gain, "feedback.reference": feedback.reference,
                           "feedback.reference_rate": feedback.reference_rate})
-        for name, values in parts.items():
-            reason = "" if values is None else self._bad(name, values)
-            if reason:
-                return self._reject(reason)
+        given = [np.asarray(v, dtype=float).ravel() for v in parts.values() if v is not None]
+        if given and self._bad("", np.concatenate(given)):   # all parts at once; the reason from the first bad one
+            for name, values in parts.items():
+                reason = "" if values is None else self._bad(name, values)
+                if reason:
+                    return self._reject(reason)
         current = np.zeros(self.config.n_motors)
         if feedback is not None:
             current = current + feedback.current

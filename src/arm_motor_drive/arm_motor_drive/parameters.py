@@ -9,16 +9,16 @@ DRIVER_PARAMETERS = (
     Param("use_feedforward", "bool", True, "wait for /arm/current/feedforward as well as the feedback"),
     Param("Ts", "float", 1e-3, "control period (for the slew limit)", "s", min=1e-7, max=0.1),
     Param("current_limit", "float", float("inf"), "largest |current| delivered to a motor", "A",
-          min=0.0, allow_inf=True),
+          min=0.0, allow_inf=True, live=True),
     Param("slew_rate", "float", float("inf"), "largest current change per second (zoh)", "A/s",
-          min=0.0, allow_inf=True),
+          min=0.0, allow_inf=True, live=True),
     Param("reject_above", "float", 1e9, "a command larger than this is corrupt: rejected", "A",
-          min=0.0, allow_inf=True),
+          min=0.0, allow_inf=True, live=True),
     Param("on_reject", "str", "hold", "what a rejected step gets: the last good command, or zero",
           choices=("hold", "zero")),
     Param("watchdog_s", "float", 5.0, "an input silent this long after the state of its step (armed after "
           "the first step): the driver sends the safe command for that step, flagged, and names the silent node",
-          "s", min=0.001, max=3600.0),
+          "s", min=0.001, max=3600.0, live=True),
     Param("watchdog_command", "str", "zero", "the safe command: zero current, or hold the last held current "
           "(without feedback)", choices=("zero", "hold")),
     Param("mode", "str", "ideal", "ideal: the commanded current reaches the motor (the source's assumption); "

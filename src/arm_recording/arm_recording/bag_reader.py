@@ -3,7 +3,8 @@
 :func:`read_bag` accepts a bag directory (``metadata.yaml`` plus one or more ``.mcap`` files, in
 the order ``metadata.yaml`` lists them, or by their ``_<n>`` index when it is missing) or a bare
 ``.mcap`` file, and decodes every message with ``mcap_ros2``'s decoder from the ``ros2msg``
-schema stored in the file, so it needs no message packages either.
+schema stored in the file, so it needs no message packages either. A sqlite3 bag (``.db3``) is read
+through rosbags (:mod:`arm_recording.sqlite_bag`).
 
 Recordings that were killed have no MCAP summary or footer and may end in the middle of a
 record. The reader first walks the top-level records to find the last complete one, then feeds
@@ -27,6 +28,8 @@ from mcap.records import Attachment as McapAttachment
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
+
+from arm_recording.sqlite_bag import is_sqlite_bag, read_sqlite_bag
 
 MAGIC = b"\x89MCAP0\r\n"
 _OP_FOOTER = 0x02
@@ -264,13 +267,24 @@ def _file_index(path: Path) -> tuple[int, str]:
     return (int(match.group(1)) if match else -1, path.name)
 
 
+def _bag_information(metadata_file: Path) -> dict[str, Any] | None:
+    """The ``rosbag2_bagfile_information`` mapping of a metadata.yaml (None when there is none); ValueError
+    naming the file when it is not one."""
+    if not metadata_file.exists():
+        return None
+    try:
+        info = (yaml.safe_load(metadata_file.read_text(encoding="utf-8")) or {}).get("rosbag2_bagfile_information")
+        if info is None or isinstance(info, dict):
+            return info
+    except (yaml.YAMLError, UnicodeDecodeError, AttributeError):
+        pass
+    raise ValueError(f"{metadata_file} is not a rosbag2 metadata.yaml: repair it, or move it away to read the "
+                     ".mcap files alone")
+
+
 def bag_files(path: Path) -> tuple[list[Path], dict[str, Any] | None]:
     """The ``.mcap`` files of a bag directory, in order, and its parsed ``metadata.yaml``."""
-    info = None
-    metadata_file = path / "metadata.yaml"
-    if metadata_file.exists():
-        info = (yaml.safe_load(metadata_file.read_text(encoding="utf-8")) or {}).get(
-            "rosbag2_bagfile_information")
+    info = _bag_information(path / "metadata.yaml")
     if info:
         storage = info.get("storage_identifier", "mcap")
         if storage != "mcap":
@@ -278,8 +292,8 @@ def bag_files(path: Path) -> tuple[list[Path], dict[str, Any] | None]:
         if str(info.get("compression_mode", "")).lower() == "file":
             raise ValueError(f"{path}: file-compressed bags are not supported; "
                              "decompress the .mcap.zstd files first")
-        listed = [path / Path(p).name for p in info.get("relative_file_paths", [])]
-        present = [p for p in listed if p.exists()]
+        listed = [path / Path(p).name for p in info.get("relative_file_paths") or [] if isinstance(p, str) and p]
+        present = [p for p in listed if p.is_file()]
         if present:
             # Files the recorder had not yet listed (killed during a split) come last.
             extra = sorted(set(path.glob("*.mcap")) - set(present), key=_file_index)
@@ -300,16 +314,21 @@ def read_bag(path: Path | str, topics: Iterable[str] | None = None,
     raises for a truncated file: check ``Bag.truncated``.
     """
     path = Path(path)
-    if path.is_dir():
-        files, info = bag_files(path)
-    elif path.is_file():
-        files, info = [path], None
-    else:
-        raise FileNotFoundError(f"no bag at {path}")
-    bag = Bag(path=path, files=files, bag_metadata=info)
     wanted = set(topics) if topics is not None else None
-    for file in files:
-        _read_file(file, bag, wanted, set(raw_topics), set(raw_types))
+    if is_sqlite_bag(path):   # rosbag2's sqlite3 storage (.db3), read through rosbags
+        bag = Bag(path=path, files=[], bag_metadata=_bag_information(
+            (path.parent if path.is_file() else path) / "metadata.yaml"))
+        read_sqlite_bag(path, bag, wanted, set(raw_topics), set(raw_types))
+    else:
+        if path.is_dir():
+            files, info = bag_files(path)
+        elif path.is_file():
+            files, info = [path], None
+        else:
+            raise FileNotFoundError(f"no bag at {path}")
+        bag = Bag(path=path, files=files, bag_metadata=info)
+        for file in files:
+            _read_file(file, bag, wanted, set(raw_topics), set(raw_types))
     for items in list(bag.messages.values()) + list(bag.raw.values()):
         items.sort(key=lambda item: item[0])  # stable: file order among equal log times
     return bag
@@ -401,3 +420,64 @@ def joint_state_arrays(bag: Bag, topic: str) -> JointStateArrays:
     stamps_ns = np.array([stamp for stamp, _ in kept], dtype=np.int64)
     return JointStateArrays(stamps_s=stamps_ns / 1e9, names=names, stamps_ns=stamps_ns,
                             duplicates=duplicates, **arrays)
+
+
+# ---------------------------------------------------------------------------------------------
+# Every message undecoded, for replay
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class RecordedTopic:
+    """A topic of a recording: its type (``pkg/msg/Name``) and its channel's ``offered_qos_profiles`` YAML."""
+
+    name: str
+    type: str
+    offered_qos_profiles: str
+
+
+def raw_messages(path: Path | str) -> tuple[dict[str, RecordedTopic], list[tuple[int, str, bytes]], str]:
+    """(topics, [(log_time_ns, topic, CDR bytes)] in log-time order, truncation reason or "") of a bag
+    directory or a bare ``.mcap``, read as :func:`read_bag` reads it (a killed recording up to its last chunk), or
+    of a sqlite3 bag (through rosbags)."""
+    path = Path(path)
+    if is_sqlite_bag(path):
+        return _sqlite_raw_messages(path)
+    files = bag_files(path)[0] if path.is_dir() else [path]
+    topics: dict[str, RecordedTopic] = {}
+    out: list[tuple[int, str, bytes]] = []
+    reasons = []
+    for file in files:
+        schemas: dict[int, Schema] = {}
+        channels: dict[int, Channel] = {}
+        records, scan, late_error = _records(file)
+        for record in records:
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                channels[record.id] = record
+                schema = schemas.get(record.schema_id)
+                topics.setdefault(record.topic, RecordedTopic(
+                    record.topic, schema.name if schema else "", record.metadata.get("offered_qos_profiles", "")))
+            elif isinstance(record, Message) and record.channel_id in channels:
+                out.append((record.log_time, channels[record.channel_id].topic, bytes(record.data)))
+        if late_error() or scan.reason:
+            reasons.append(f"{file.name}: {late_error() or scan.reason}")
+    out.sort(key=lambda item: item[0])   # stable: file order among equal log times
+    return topics, out, "; ".join(reasons)
+
+
+def _sqlite_raw_messages(path: Path) -> tuple[dict[str, RecordedTopic], list[tuple[int, str, bytes]], str]:
+    from rosbags.rosbag2 import Reader
+    folder = path.parent if path.is_file() else path
+    with Reader(folder) as reader:
+        topics = {c.topic: RecordedTopic(c.topic, c.msgtype, _qos_yaml(c.ext.offered_qos_profiles))
+                  for c in reader.connections}
+        out = [(log_time, c.topic, bytes(data)) for c, log_time, data in reader.messages()]
+    out.sort(key=lambda item: item[0])
+    return topics, out, ""
+
+
+def _qos_yaml(profiles) -> str:
+    """rosbags' Qos objects as the offered_qos_profiles YAML (the policies as their rmw enum values)."""
+    return yaml.safe_dump([{"history": q.history.value, "depth": int(q.depth), "reliability": q.reliability.value,
+                            "durability": q.durability.value} for q in profiles or []])

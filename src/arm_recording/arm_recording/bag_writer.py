@@ -18,7 +18,9 @@ compression) and every finished chunk is handed to the OS at once (unbuffered fi
 SIGKILLed recording keeps every chunk finished before the kill; :meth:`BagWriter.flush` closes
 the current chunk on demand. ``metadata.yaml`` is written when the bag opens, again whenever a
 topic is added or the writer is flushed, and for good on :meth:`BagWriter.close`; it is replaced
-atomically so a kill never leaves half a file. A killed bag has no MCAP summary/footer: read it
+atomically so a kill never leaves half a file. A full disk: the failed write is cut back, so the file
+ends at its last complete record, and :meth:`BagWriter.abandon` frees a small reserve kept beside the
+file to write a ``metadata.yaml`` that counts the messages of the finished chunks. A killed bag has no MCAP summary/footer: read it
 with :func:`arm_recording.bag_reader.read_bag` (``rosbags`` refuses MCAP files without a footer).
 """
 from __future__ import annotations
@@ -45,6 +47,11 @@ METADATA_VERSION = 9
 ROS_DISTRO = "jazzy"
 LIBRARY = f"arm_recording.bag_writer/0.1.0 (mcap-python/{_MCAP_VERSION})"
 DEFAULT_CHUNK_SIZE = 128 * 1024
+# Room kept on the bag's disk: when the disk fills up, freeing it lets the writer describe what the file holds
+# (metadata.yaml) and the launcher write its own small files.
+DISK_RESERVE_BYTES = 256 * 1024
+RESERVE_NAME = ".disk_reserve"
+LOST_RECORD = "arm_recording_lost"   # metadata record: topic -> messages DDS reported lost to the recorder
 _EMPTY_START_NS = 2**63 - 1  # rosbag2 starts from time_point::max() until a message arrives
 
 # rmw's RMW_DURATION_INFINITE, the value discovery reports for "no deadline/lifespan/lease".
@@ -239,14 +246,25 @@ class _UnbufferedFile:
 
     def write(self, data: bytes) -> int:
         view = memoryview(data)
-        while view:
-            written = os.write(self._fd, view)
-            view = view[written:]
+        try:
+            while view:
+                written = os.write(self._fd, view)
+                view = view[written:]
+        except OSError:
+            # The disk is full (or failing): cut what this write got out, so the file ends at a record boundary.
+            self.truncate(self._position)
+            raise
         self._position += len(data)
         return len(data)
 
     def tell(self) -> int:
         return self._position
+
+    def truncate(self, position: int) -> None:
+        """Cut the file back to `position` (a record boundary): what a failed chunk left of itself goes."""
+        os.ftruncate(self._fd, position)
+        os.lseek(self._fd, position, os.SEEK_SET)
+        self._position = position
 
     def flush(self) -> None:
         pass  # nothing is buffered in this process
@@ -300,8 +318,11 @@ class BagWriter:
         self._start_ns: int | None = None
         self._end_ns: int | None = None
         self._message_count = 0
+        self._on_disk: tuple = ({}, 0, None, None)   # the counts of the messages in finished chunks
         self._closed = False
         self._file = _UnbufferedFile(self.mcap_path)
+        self.reserve_path = self.bag_dir / RESERVE_NAME
+        self.reserve_path.write_bytes(bytes(DISK_RESERVE_BYTES))
         self._writer = Writer(self._file, chunk_size=storage_chunk_size,
                               compression=CompressionType.ZSTD)
         self._writer.start(profile="ros2", library=LIBRARY)
@@ -351,14 +372,21 @@ class BagWriter:
         if channel_id is None:
             self._check_open()
             raise KeyError(f"topic {topic} was not added to the bag")
-        self._writer.add_message(channel_id=channel_id, log_time=log_time_ns, data=raw_cdr,
-                                 publish_time=publish_time_ns, sequence=sequence)
+        position = self._file.tell()
+        try:
+            self._writer.add_message(channel_id=channel_id, log_time=log_time_ns, data=raw_cdr,
+                                     publish_time=publish_time_ns, sequence=sequence)
+        except OSError:   # a chunk is written with its message indexes: none of it stays, so the counts hold
+            self._file.truncate(position)
+            raise
         self._counts[topic] += 1
         self._message_count += 1
         if self._start_ns is None or log_time_ns < self._start_ns:
             self._start_ns = log_time_ns
         if self._end_ns is None or log_time_ns > self._end_ns:
             self._end_ns = log_time_ns
+        if self._file.tell() != position:   # a chunk reached the disk, with every message counted so far
+            self._on_disk = (dict(self._counts), self._message_count, self._start_ns, self._end_ns)
 
     # -- self-description ------------------------------------------------------------------
 
@@ -384,22 +412,59 @@ class BagWriter:
     def flush(self) -> None:
         """Close the current chunk (so a later kill keeps it) and refresh ``metadata.yaml``."""
         self._check_open()
-        self._writer.flush()
+        self._finish_chunk()
         self._write_metadata_yaml()
+
+    def _finish_chunk(self) -> None:
+        """Write the chunk in progress; then every message counted is on disk (what `abandon` describes)."""
+        position = self._file.tell()
+        try:
+            self._writer.flush()
+        except OSError:
+            self._file.truncate(position)
+            raise
+        self._on_disk = (dict(self._counts), self._message_count, self._start_ns, self._end_ns)
 
     def close(self) -> None:
         """Write the ``rosbag2`` metadata record, the MCAP summary and ``metadata.yaml``."""
         if self._closed:
             return
+        position = self._file.tell()
         try:
             self._writer.add_metadata(
                 "rosbag2", {"serialized_metadata": self._metadata_text(top_level=False)})
             self._writer.finish()
-        finally:
-            self._closed = True
-            self._channel_ids = {}  # so write() after close raises instead of writing nowhere
-            self._file.close()
+        except OSError:
+            # A full disk: the last chunk and the summary go, so the file holds what `abandon` then describes.
+            self._file.truncate(position)
+            raise
+        except BaseException:
+            self._release()
+            raise
+        self._release()
         self._write_metadata_yaml()
+
+    def _release(self, fsync: bool = True) -> None:
+        self._closed = True
+        self._channel_ids = {}  # so write() after close raises instead of writing nowhere
+        self._file.close(fsync)
+        self.reserve_path.unlink(missing_ok=True)
+
+    def abandon(self) -> bool:
+        """After a write failed (the disk is full): stop writing, and leave the file as it is on disk, cut at its
+        last complete record (readable as a killed recording is), with a metadata.yaml that counts what it holds.
+        False when even that small file could not be written."""
+        if self._closed:
+            return True
+        counts, self._message_count, self._start_ns, self._end_ns = self._on_disk
+        self._counts = {topic: counts.get(topic, 0) for topic in self._counts}
+        self._release(fsync=False)   # a failing disk may fail the fsync too
+        try:
+            self._write_metadata_yaml()
+        except OSError:
+            self.metadata_path.with_name(".metadata.yaml.tmp").unlink(missing_ok=True)
+            return False
+        return True
 
     def __enter__(self) -> "BagWriter":
         return self

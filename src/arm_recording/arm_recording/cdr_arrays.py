@@ -4,7 +4,8 @@ A 20 s run holds ~40 000 of these messages; decoding each into Python objects ta
 repeats (same joint names, same array lengths), so the first message gives the byte offsets of every field
 and the whole series is read as one numpy array. Messages whose layout differs are parsed one by one; one
 whose names differ (a command the driver's watchdog flagged carries extra labelled entries) adds its new
-names as columns, NaN in the rows of the messages that lack them.
+names as columns, NaN in the rows of the messages that lack them. A message whose bytes are not its topic's
+CDR (cut short, or damaged) is an error, or, when the caller asks, reported and left out.
 
 The CDR layouts are `arm_common.cdr`'s, the ones the nodes write.
 """
@@ -13,12 +14,15 @@ from __future__ import annotations
 import numpy as np
 
 from arm_common.cdr import joint_state_layout, trajectory_layout  # noqa: F401  (the layouts `series` takes)
-from arm_common.cdr import stamp_of
+from arm_common.cdr import checked_layout, stamp_of
 
 
 def first_of_each_stamp(stamps: np.ndarray) -> np.ndarray:
     """Rows of the first message of each stamp, in stamp order (a re-sent message is a copy)."""
     return np.unique(stamps, return_index=True)[1]
+
+
+STAMPED_MIN_BYTES = 12     # the encapsulation header and a builtin_interfaces/Time
 
 
 def clock_stamps(raws: list[bytes]) -> np.ndarray:
@@ -32,19 +36,40 @@ def _check_counts(i: int, layout, width: int) -> None:
             raise ValueError(f"message {i}: an array of {n} values for {width} names")
 
 
-def series(raws: list[bytes], layout_of) -> tuple[np.ndarray, list[str], list[np.ndarray]]:
+def _layout(i: int, raw: bytes, layout_of):
+    """The layout of message i; ValueError (naming it) when its bytes are not that message."""
+    try:
+        layout = checked_layout(layout_of, raw)
+    except ValueError as err:
+        raise ValueError(f"message {i}: {err}") from None
+    _check_counts(i, layout, len(layout.names))
+    return layout
+
+
+def series(raws: list[bytes], layout_of, on_malformed=None) -> tuple[np.ndarray, list[str], list[np.ndarray]]:
     """(stamps_ns, names, [one (n, len(names)) array per double sequence]) of one topic's messages.
 
     Column c of every array belongs to names[c]: the first message's names, then the names other messages
     add, in the order they appear. An empty sequence, or a name a message lacks, is NaN.
+    A message whose bytes are not the topic's CDR raises ValueError; with `on_malformed(i, reason)` it is
+    reported there and left out instead, as a node drops it on arrival (so the rows are the well-formed ones).
     """
-    if not raws:
+    first, skipped = None, 0     # the first well-formed message gives the layout of the fast path
+    for skipped, raw in enumerate(raws):
+        try:
+            first = _layout(skipped, raw, layout_of)
+            break
+        except ValueError as err:
+            if on_malformed is None:
+                raise
+            on_malformed(skipped, str(err))
+    if first is None:
         return np.zeros(0, dtype=np.int64), [], []
-    first = layout_of(raws[0])
+    raws = raws[skipped:]
     names = list(first.names)
     width = len(names)
-    _check_counts(0, first, width)
     same = np.array([len(r) == first.length for r in raws])
+    keep = np.ones(len(raws), dtype=bool)
     stamps = np.empty(len(raws), dtype=np.int64)
     fast: list[tuple[int, np.ndarray]] = []    # (array index, values of the rows in `idx`)
     idx = np.flatnonzero(same)
@@ -65,8 +90,14 @@ def series(raws: list[bytes], layout_of) -> tuple[np.ndarray, list[str], list[np
     slow = []
     column = {n: c for c, n in enumerate(names)}
     for i in np.flatnonzero(~same):
-        lay = layout_of(raws[i])
-        _check_counts(int(i), lay, len(lay.names))
+        try:
+            lay = _layout(int(i) + skipped, raws[i], layout_of)
+        except ValueError as err:
+            if on_malformed is None:
+                raise
+            on_malformed(int(i) + skipped, str(err))
+            keep[i] = False
+            continue
         for n in lay.names:
             if n not in column:
                 column[n] = len(names)
@@ -81,4 +112,4 @@ def series(raws: list[bytes], layout_of) -> tuple[np.ndarray, list[str], list[np
         for k, (offset, n) in enumerate(lay.arrays):
             if n:
                 out[k][i, cols] = np.frombuffer(raws[i], dtype="<f8", count=n, offset=offset)
-    return stamps, names, out
+    return stamps[keep], names, [a[keep] for a in out]

@@ -45,4 +45,6 @@ class EndOfRun:
 
     @property
     def exit_code(self) -> int:
-        return 130 if self.interrupted else 0
+        """130 when a signal cut the run short; 0 when the run had ended (`ros2 launch` stops every node
+        with SIGINT once the sim exits: the recording is complete)."""
+        return 130 if self.interrupted and not self.run_ended else 0

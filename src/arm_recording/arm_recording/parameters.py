@@ -12,6 +12,10 @@ RUN_TOPICS = {
     "/arm/drive": "sensor_msgs/msg/JointState",
     "/arm/loop_timing": "sensor_msgs/msg/JointState",
     "/arm/controller_design": "std_msgs/msg/String",
+    "/arm/run_description": "std_msgs/msg/String",
+    "/arm/markers": "visualization_msgs/msg/MarkerArray",
+    "/arm/tracking_error": "sensor_msgs/msg/JointState",
+    "/arm/applied_current": "sensor_msgs/msg/JointState",
     "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
 }
 

@@ -8,6 +8,10 @@ The recording ends when the simulator has reported the end of the run and every 
 the graph (then the queue is drained), or on SIGINT/SIGTERM (`arm_recording.end_of_run`); either way the file
 is closed with its summary and `metadata.yaml`. Small chunks keep a SIGKILLed recording readable up to its
 last chunk.
+A write that fails (a full disk) ends the recording at once, the file cut at its last complete chunk
+(`BagWriter.abandon`), and the exit code is 5. Messages DDS reports lost to a reader (a recorder stalled for
+longer than the writers' history) are logged, stored in the metadata record `arm_recording_lost`, and give
+exit 5 too.
 """
 from __future__ import annotations
 
@@ -18,11 +22,13 @@ import time
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.qos import HistoryPolicy, QoSProfile
 
+from arm_common.errors import EXIT_RECORDING, describe_os_error
 from arm_common.node_runtime import RUN_QOS, RUN_QOS_DEPTH, LockstepNode, NodeStartError, declare_parameters, main_for
 from arm_common.readiness import unmatched
-from arm_recording.bag_writer import BagWriter, qos_profiles_yaml
+from arm_recording.bag_writer import LOST_RECORD, BagWriter, qos_profiles_yaml
 from arm_recording.end_of_run import EndOfRun
 from arm_recording.parameters import RECORDER_PARAMETERS, RUN_TOPICS
 
@@ -45,18 +51,26 @@ class RecorderNode(LockstepNode):
         c = self.cfg = declare_parameters(self, RECORDER_PARAMETERS)
         if not c["bag"]:
             raise NodeStartError("recorder: parameter 'bag' = '' is invalid: allowed a bag directory path")
-        self.writer = BagWriter(Path(c["bag"]), storage_chunk_size=c["chunk_size"])
-        self.run_nodes: set[str] = set()
-        if c["run_info"]:
-            info = json.loads(Path(c["run_info"]).read_text())
-            self.writer.add_metadata("arm_run", {k: json.dumps(v) for k, v in info.items()})
-            self.run_nodes = set(info.get("nodes", {}))
+        self.failed = False            # a write failed (the disk is full): the recording is over, exit 5
+        self.lost: dict[str, int] = {}  # messages DDS reported lost to this reader, per topic (exit 5)
+        self.bag_closed = False
+        info = json.loads(Path(c["run_info"]).read_text()) if c["run_info"] else {}
+        self.run_nodes = set(info.get("nodes", {}))
         self.topics = [t for t in c["topics"].split(",") if t]
+        try:
+            self.writer = BagWriter(Path(c["bag"]), storage_chunk_size=c["chunk_size"])
+            if info:
+                self.writer.add_metadata("arm_run", {k: json.dumps(v) for k, v in info.items()})
+            for topic in self.topics:
+                self.writer.add_topic(topic, RUN_TOPICS[topic], OFFERED_QOS)
+        except OSError as err:
+            raise NodeStartError(f"recorder: cannot write the bag {c['bag']}: {describe_os_error(err)}",
+                                 EXIT_RECORDING) from err
         self.readers = {}
         for topic in self.topics:
-            self.writer.add_topic(topic, RUN_TOPICS[topic], OFFERED_QOS)
-            self.readers[topic] = self.create_subscription(message_class(RUN_TOPICS[topic]), topic,
-                                                           self._writer_for(topic), RECORD_QOS, raw=True)
+            self.readers[topic] = self.create_subscription(
+                message_class(RUN_TOPICS[topic]), topic, self._writer_for(topic), RECORD_QOS, raw=True,
+                event_callbacks=SubscriptionEventCallbacks(message_lost=self._loss_counter(topic)))
         self.announced: dict[str, set[str]] = {}
         self.subscribe_ready(self.on_announced)
         self.ready_pending: float | None = None   # since when it waits to announce itself
@@ -70,10 +84,36 @@ class RecorderNode(LockstepNode):
 
     def _writer_for(self, topic):
         def write(raw: bytes):
+            if self.failed:
+                return
             now = time.time_ns()
-            self.writer.write(topic, raw, now, now)
+            try:
+                self.writer.write(topic, raw, now, now)
+            except OSError as err:
+                self.recording_failed(err)
+                return
             self.end.last_message = time.monotonic()
         return write
+
+    def _loss_counter(self, topic):
+        def on_lost(status) -> None:
+            # The run's writers keep the last RUN_QOS_DEPTH samples: a reader stalled longer (the recorder
+            # stopped, or starved of CPU) loses the older ones, and DDS says so here.
+            self.lost[topic] = int(status.total_count)
+            self.get_logger().error(f"lost {status.total_count} {topic} messages: the recording has a gap",
+                                    throttle_duration_sec=1.0)
+        return on_lost
+
+    def recording_failed(self, err: OSError) -> None:
+        """A write failed: end the recording here, with the bag readable up to its last complete chunk."""
+        self.failed = True
+        described = self.writer.abandon()
+        bag = self.cfg["bag"]
+        self.get_logger().error(
+            f"recording stopped: {err.strerror or err} while writing {bag}; the bag keeps every chunk written "
+            f"before (arm analyze reads it{'' if described else '; its metadata.yaml could not be updated'}); "
+            f"free space, then `arm reindex {bag}` makes it complete")
+        self.exit_code, self.done = EXIT_RECORDING, True
 
     def on_diagnostics(self, msg: DiagnosticArray):
         for status in msg.status:
@@ -106,14 +146,32 @@ class RecorderNode(LockstepNode):
     def on_poll(self):
         if self.ready_pending is not None:
             self.announce_when_matched()
-        if self.end.may_close(time.monotonic(), self.get_node_names,
-                              lambda: any(self.count_publishers(t) > 0 for t in self.topics)):
-            self.exit_code, self.done = self.end.exit_code, True
+        if not self.failed and self.end.may_close(time.monotonic(), self.get_node_names,
+                                                  lambda: any(self.count_publishers(t) > 0 for t in self.topics)):
+            if self.close_bag():
+                self.exit_code = EXIT_RECORDING if self.lost and not self.end.interrupted else self.end.exit_code
+                self.done = True
 
-    def close(self, ack_timeout_s: float = 0.0):
-        self.writer.close()
+    def close_bag(self) -> bool:
+        """Close the bag with its summary; False when the disk failed on the way (then exit 5, as for a write).
+        Messages lost on the way are said in a metadata record `arm_recording_lost`, and the exit code is 5."""
+        if self.bag_closed:
+            return True
+        try:
+            if self.lost:
+                self.writer.add_metadata(LOST_RECORD, {t: str(n) for t, n in self.lost.items()})
+            self.writer.close()
+            self.bag_closed = True
+        except OSError as err:
+            self.recording_failed(err)
+            return False
         counts = self.writer.topic_message_counts()
         self.get_logger().info(f"closed {self.cfg['bag']}: " + ", ".join(f"{t}={n}" for t, n in counts.items()))
+        return True
+
+    def close(self, ack_timeout_s: float = 0.0):
+        if not self.failed:   # stopped otherwise than by its own end of run (rclpy shut down, a container)
+            self.close_bag()
 
 
 main = main_for(RecorderNode, own_signals=True)

@@ -22,6 +22,16 @@ SIM_COMMON_PARAMETERS = (
           "s", min=0.01, max=60.0),
     Param("answer_timeout_s", "float", 10.0, "end the run when no command came for this long", "s",
           min=0.1, max=3600.0),
+    Param("progress_every_s", "float", 5.0, "print a `progress k/N` line this often (`arm run` asks 0.5 s for "
+          "its progress bar)", "s", min=0.05, max=3600.0),
+    # What describes the run, for its recording (arm_common.run_description): only the launcher knew it.
+    Param("scenario", "str", "", "the scenario this run is (for the analysis; '' when started by hand)"),
+    Param("run_settings", "str", "{}", "the scenario's settings as JSON (for the analysis)"),
+    Param("window", "float_array", [0.0, float("inf")], "the analysis window in simulated time ([0, inf]: the "
+          "whole run)", "s", min=0.0, length=2, allow_inf=True),
+    Param("display_hz", "float", 30.0, "rate of the 3D view (/arm/markers, /arm/tracking_error, "
+          "/arm/applied_current) in simulated time: a frame every round(1/(display_hz·Ts)) steps; 0: none", "Hz",
+          min=0.0, max=1e4),
 )
 
 

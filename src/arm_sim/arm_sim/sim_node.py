@@ -4,6 +4,7 @@ a state is re-sent or the run is given up: `arm_sim.supervisor`; clock=realtime:
 """
 from __future__ import annotations
 
+import json
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -14,6 +15,7 @@ from arm_common import cdr, commands, messages, system
 from arm_common.diagnostics import ERROR, OK, diagnostic_array
 from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
 from arm_sim import supervisor as sv
+from arm_sim.display_publisher import DisplayPublisher
 from arm_sim.parameters import sim_schema
 from arm_sim.realtime import LOOP_TIMING_NAMES, RealtimeLoop
 from arm_sim.sim_loop import SimLoop, UnsupportedCommand
@@ -25,14 +27,19 @@ class SimNode(LockstepNode):
         chosen = self._parameter_overrides.get("system")
         try:
             c = self.cfg = declare_parameters(self, sim_schema(chosen.value if chosen is not None else "flex2"))
-            self.loop = SimLoop(system.get(c["system"]).make_plant(c), c, self.get_logger().error)
+            chosen_system = system.get(c["system"])
+            self.loop = SimLoop(chosen_system.make_plant(c), c, self.get_logger().error)
         except system.UnknownSystem as err:
             raise NodeStartError(f"sim: parameter 'system' = {chosen.value!r} is invalid: {err}") from err
         except UnsupportedCommand as err:
             raise NodeStartError(f"sim: {err}") from err
+        if not isinstance(_json_or_none(c["run_settings"]), dict):
+            raise NodeStartError(f"sim: parameter 'run_settings' = {c['run_settings']!r} is invalid: allowed "
+                                 "a JSON object (the scenario's settings)")
         self.clock_pub = self.create_publisher(Clock, "/clock", RUN_QOS)
         self.state_pub = self.create_publisher(JointState, "/joint_states", RUN_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RUN_QOS)
+        self.display = DisplayPublisher.for_sim(self, chosen_system, c, self.loop.plant)   # None: no 3D view
         self.supervisor = sv.Supervisor.from_config(c, time.monotonic(), commands.command_topic(c["command"]))
         self.subscribe_joint_states(self.supervisor.command_topic, self.on_command)
         self.subscribe_ready(lambda name, _topics: self.supervisor.announced.add(name))
@@ -46,6 +53,8 @@ class SimNode(LockstepNode):
             self.rt.timing.state_published(self.loop.k, time.monotonic())
         self.clock_pub.publish(cdr.encode_clock(self.loop.t_ns))
         self.state_pub.publish(self.loop.state_message(current))
+        if self.display is not None:
+            self.display.on_state(self.loop.k, self.loop.x, current)
 
     def on_poll(self):
         if self.done:
@@ -56,6 +65,8 @@ class SimNode(LockstepNode):
         action = self.supervisor.poll(now, lambda: self.supervisor.loop_ready(
             self.count_publishers(self.supervisor.command_topic), self.state_pub.get_subscription_count()))
         self.loop.counts["retransmits"] += action == sv.RETRANSMIT
+        if action == sv.START:   # the launcher reads this line: start-up is over, stepping begins
+            print(f"progress 0/{self.loop.n_steps}", flush=True)
         if action in (sv.START, sv.RETRANSMIT):
             self.publish_state()
         elif action is not None:
@@ -105,6 +116,9 @@ class SimNode(LockstepNode):
         else:   # give the last commands a moment to arrive: only then is a missing one lost, not too late
             self.supervisor.close_after(now, max(0.05, 5 * Ts))
 
+    def exit_code_when_stopped(self) -> int:
+        return self.exit_code if self.done else 130   # stopped before the run ended: it did not complete
+
     def finish(self, code: int, message: str):
         if self.done:   # once: composed, the timers keep firing while the recorder drains
             return
@@ -114,7 +128,15 @@ class SimNode(LockstepNode):
         self.diag_pub.publish(diagnostic_array("sim", "arm_sim", level, message, self.loop.t_ns, values))
         (self.get_logger().info if code == 0 else self.get_logger().error)(
             f"{message}; " + ", ".join(f"{k}={v}" for k, v in values.items()))
+        print(f"{sv.END_OF_RUN} {code}", flush=True)   # the launcher reads this line: shutdown begins
         self.exit_code, self.done = code, True
+
+
+def _json_or_none(text: str):
+    try:
+        return json.loads(text)
+    except ValueError:
+        return None
 
 
 main = main_for(SimNode)

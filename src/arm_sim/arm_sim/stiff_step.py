@@ -13,6 +13,7 @@ on the law's gain and the state's drift, checked at every sub-step), since an ex
 """
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
@@ -22,6 +23,9 @@ from arm_common.motor_law import MotorLaw
 
 Derivative = Callable[[np.ndarray, np.ndarray], np.ndarray]
 StateJacobian = Callable[[np.ndarray], np.ndarray]
+
+# The max of an array without ndarray.max's Python-level wrapper: the drift check runs at every sub-step.
+_largest = np.maximum.reduce
 
 
 def phi_functions(hW: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -51,15 +55,25 @@ class ExponentialStepper:
         self._h = period / substeps
         self._substeps = substeps
         self._tolerance = refresh_tolerance
+        self._quarter_tolerance_squared = 0.25 * refresh_tolerance ** 2
         self._cache_key: tuple | None = None
         self._cache_point: np.ndarray | None = None
         self._phi: tuple[np.ndarray, np.ndarray] | None = None
         self.jacobian_updates = 0
+        self._taus = [j * self._h for j in range(substeps)]      # each sub-step's τ
+        self._taus_column = np.array(self._taus)[:, None]
+        self._all_closed = np.zeros(B.shape[1], dtype=bool)
 
-    def _phis(self, x: np.ndarray, law: MotorLaw, open_inputs: np.ndarray, gain_bytes):
-        gain_key = (gain_bytes, open_inputs.tobytes())
-        stale = (self._cache_key != gain_key or self._cache_point is None
-                 or np.abs(x - self._cache_point).max() > self._tolerance)
+    def _drifted(self, x: np.ndarray) -> bool:
+        """|x − the operating point|∞ > tolerance. Since |d|∞ ≤ |d|₂, a 2-norm of at most half the tolerance
+        (a margin far above the dot product's rounding) settles the common case with one BLAS call."""
+        d = x - self._cache_point
+        if d @ d <= self._quarter_tolerance_squared:
+            return False
+        return _largest(np.abs(d)) > self._tolerance
+
+    def _phis(self, x: np.ndarray, law: MotorLaw, open_inputs: np.ndarray, gain_key: tuple):
+        stale = self._cache_key != gain_key or self._cache_point is None or self._drifted(x)
         if stale:
             W = self._state_jacobian(x)
             if law.gain is not None:
@@ -70,24 +84,35 @@ class ExponentialStepper:
         return self._phi
 
     def step(self, x: np.ndarray, law: MotorLaw) -> np.ndarray:
-        h = self._h
-        limited = np.isfinite(law.current_limit)
-        open_inputs = np.zeros(self._B.shape[1], dtype=bool)
+        h, f = self._h, self._f
+        limited = math.isfinite(law.current_limit)
+        # The law is fixed over the step: its cache key, and whether its reference ramps (a zero ramp adds
+        # nothing), are known once.
+        gain_bytes = None if law.gain is None else law.gain.tobytes()
+        open_inputs = self._all_closed
+        gain_key = (gain_bytes, open_inputs.tobytes())
+        ramps = law.gain is not None and bool(np.any(law.reference_rate))
+        # Unlimited feedback: U = current + K (x̃ + dx̃/dt·τ − z) (MotorLaw.current_at), with the reference at
+        # every sub-step's τ computed at once. A limited law clips and saturates: the law evaluates itself.
+        references = (None if limited or law.gain is None
+                      else law.reference + law.reference_rate * self._taus_column)
         z = np.array(x, dtype=float)
-        ramp, ramp_from = 0.0, None
-        gain_bytes = None if law.gain is None else law.gain.tobytes()   # the law is fixed over the step
-        for j in range(self._substeps):
-            tau = j * h
+        ramp, ramp_from = None, None
+        for j, tau in enumerate(self._taus):
             if limited:
                 open_inputs = law.saturated(z, tau)
+                gain_key = (gain_bytes, open_inputs.tobytes())
             # The operating point is checked at every sub-step: the first milliseconds of a cheap-control
             # transient move the state far within one control period.
-            phi1, phi2 = phis = self._phis(z, law, open_inputs, gain_bytes)
-            if law.gain is not None and ramp_from is not phis:
-                # The reference's ramp enters through φ2; constant while φ and the open inputs are.
-                closed_gain = law.gain * ~open_inputs[:, None]
-                ramp, ramp_from = h * h * (phi2 @ (self._B @ (closed_gain @ law.reference_rate))), phis
-            z = z + h * (phi1 @ self._f(z, law.current_at(z, tau))) + ramp
-            if limited:
-                ramp_from = None
+            phi1, phi2 = phis = self._phis(z, law, open_inputs, gain_key)
+            U = law.current_at(z, tau) if references is None else law.current + law.gain @ (references[j] - z)
+            z = z + h * (phi1 @ f(z, U))
+            if ramps:
+                if ramp_from is not phis:
+                    # The reference's ramp enters through φ2; constant while φ and the open inputs are.
+                    closed_gain = law.gain * ~open_inputs[:, None]
+                    ramp, ramp_from = h * h * (phi2 @ (self._B @ (closed_gain @ law.reference_rate))), phis
+                z = z + ramp
+                if limited:
+                    ramp_from = None
         return z

@@ -16,13 +16,16 @@ from collections.abc import Callable, Iterable
 START, RETRANSMIT, NEVER_READY, NO_ANSWER, CLOSE = "start", "retransmit", "never_ready", "no_answer", "close"
 EXIT_DIVERGED = 3
 EXIT_NO_ANSWER = 4
-PROGRESS_EVERY_S = 0.5
+PROGRESS_EVERY_S = 5.0   # the default: a line every few seconds under `ros2 launch` or `ros2 run`
+END_OF_RUN = "end of run: exit"   # the line the sim prints when it ends the run (the launcher reads it)
 
 
 class Supervisor:
     def __init__(self, wait_for: Iterable[str], settle_s: float, start_timeout_s: float, retransmit_s: float,
-                 answer_timeout_s: float, now: float, command_topic: str = "/arm/motor_command"):
+                 answer_timeout_s: float, now: float, command_topic: str = "/arm/motor_command",
+                 progress_every_s: float = PROGRESS_EVERY_S):
         self.wait_for, self.command_topic = tuple(wait_for), command_topic
+        self.progress_every_s = progress_every_s
         self.announced: set[str] = set()       # the nodes that announced themselves (arm_common.readiness)
         self.settle_s, self.start_timeout_s = settle_s, start_timeout_s
         self.retransmit_s, self.answer_timeout_s = retransmit_s, answer_timeout_s
@@ -38,7 +41,8 @@ class Supervisor:
     def from_config(cls, c: dict, now: float, command_topic: str) -> "Supervisor":
         """From the sim's parameters (arm_sim.parameters)."""
         return cls([n for n in c["wait_for_nodes"].split(",") if n], c["start_settle_s"], c["start_timeout_s"],
-                   c["retransmit_s"], c["answer_timeout_s"], now, command_topic)
+                   c["retransmit_s"], c["answer_timeout_s"], now, command_topic,
+                   c.get("progress_every_s", PROGRESS_EVERY_S))
 
     @property
     def started(self) -> bool:
@@ -90,8 +94,8 @@ class Supervisor:
         self.closing_at = now + delay_s
 
     def progress_due(self, now: float) -> bool:
-        """Once started, True every PROGRESS_EVERY_S (the launcher reads the progress lines)."""
-        if not self.started or now - self.last_report <= PROGRESS_EVERY_S:
+        """Once started, True every `progress_every_s` (the launcher reads the progress lines)."""
+        if not self.started or now - self.last_report <= self.progress_every_s:
             return False
         self.last_report = now
         return True

@@ -116,6 +116,8 @@ def analyse(rec: Flex2Recording, window: tuple[float, float] | None = None, publ
         "system": "flex2",
         "controller": settings.get("controller", "unknown"),
         "settings": settings,
+        # live changes (`ros2 param set`), each from the step it took effect: the window may straddle one
+        "parameter_changes": rec.run_info.get("parameter_changes", []),
         "error_definition": ERROR_READING,
         "window": list(window),
         "window_note": window_note,

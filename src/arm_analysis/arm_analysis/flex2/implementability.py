@@ -24,9 +24,11 @@ import argparse
 import json
 import math
 import os
+import signal
+import sys
 import time
 import warnings
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from pathlib import Path
 
 import numpy as np
@@ -453,14 +455,45 @@ def _summary(result: dict) -> list[str]:
     return out
 
 
+def _leave_signals_to_the_parent() -> None:
+    """A pool worker ignores Ctrl-C (the terminal sends it to the whole group): the study's own process decides,
+    and stops the workers; no worker prints a traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class _TaskProgress:
+    """A line every LINE_EVERY_S while the study's tasks run: how many are done and the time left at that pace."""
+
+    LINE_EVERY_S = 5.0
+
+    def __init__(self, total: int, say):
+        self.total, self.say, self.done = total, say, 0
+        self.t0 = self.last = time.monotonic()
+
+    def tick(self, n: int = 1) -> None:
+        self.done += n
+        now = time.monotonic()
+        if self.say is not None and now - self.last >= self.LINE_EVERY_S:
+            self.last = now
+            left = (now - self.t0) / self.done * (self.total - self.done) if self.done else math.nan
+            eta = f"{left:.0f} s" if math.isfinite(left) else "–"
+            self.say(f"implementability: {self.done}/{self.total} tasks done ({now - self.t0:.0f} s, ETA {eta})")
+
+    def wait(self, futures) -> None:
+        pending = set(futures)
+        while pending:
+            finished, pending = wait(pending, timeout=self.LINE_EVERY_S, return_when=FIRST_COMPLETED)
+            self.tick(len(finished))
+
+
 def study(out_dir, cases=None, quick: bool = False, variants=VARIANTS, Ts_list=None,
-          workers: int | None = None) -> dict:
+          workers: int | None = None, progress=None) -> dict:
     """The whole study: linear and measured zoh limits of the published K and the dlqr sweep, for every case
     and variant; writes implementability.json, .md and .png into out_dir and returns the json's dict.
 
     cases: default `CASES` (`QUICK_CASES` when quick). quick: a reduced version for tests (41 samples on the
     rotating reference, 0.1 s / 1 ms horizons, Ts ∈ {1, 5} ms, 2 s runs with the window [1.5, 2] s, one
-    process).
+    process). progress(text): told before the study starts and every few seconds while it runs.
     """
     t_start = time.perf_counter()
     out_dir = Path(out_dir)
@@ -479,24 +512,28 @@ def study(out_dir, cases=None, quick: bool = False, variants=VARIANTS, Ts_list=N
         workers = min(2, os.cpu_count() or 1) if workers is None else workers
     keys = [(ci, v) for ci in range(len(cases)) for v in variants]
 
-    pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+    tasks = _TaskProgress(len(keys) * (len(Ts_list) + 2), progress)
+    if progress is not None:
+        progress(f"implementability: the zoh study of {len(cases)} cases x {len(variants)} variants, {tasks.total} "
+                 f"tasks on {workers} process(es) (minutes; `--set implementability=false` skips it)...")
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_leave_signals_to_the_parent) if workers > 1 else None
     try:
         def submit(fn, *args):
-            if pool is None:
-                class _Done:
-                    def __init__(self, value):
-                        self._value = value
-
-                    def result(self):
-                        return self._value
-                return _Done(fn(*args))
+            if pool is None:   # one process: run it now, as a finished future
+                done = Future()
+                done.set_result(fn(*args))
+                tasks.tick()
+                return done
             return pool.submit(fn, *args)
 
         # The longest dlqr runs (smallest Ts, rotating) go first; the linear estimates run meanwhile.
         order = sorted(((ci, v, Ts) for ci, v in keys for Ts in Ts_list),
                        key=lambda k: (k[2], cases[k[0]]["reference"] != "rotating"))
         dlqr_futures = {k: submit(_dlqr_task, cases[k[0]], k[1], k[2], duration, window) for k in order}
-        linear = {(ci, v): _linear_entry(cases[ci], v, quick) for ci, v in keys}
+        linear = {}
+        for ci, v in keys:
+            linear[(ci, v)] = _linear_entry(cases[ci], v, quick)
+            tasks.tick()
         measured_futures = {}
         for ci, v in keys:
             lin = linear[(ci, v)]
@@ -505,11 +542,17 @@ def study(out_dir, cases=None, quick: bool = False, variants=VARIANTS, Ts_list=N
                 base = 1e-9
             horizon = min(horizons[cases[ci]["reference"]], MAX_STEPS * 0.5 * base)
             measured_futures[(ci, v)] = submit(_measured_task, cases[ci], v, horizon, 0.5 * base, 2.0 * base)
+        if pool is not None:
+            tasks.wait(list(measured_futures.values()) + list(dlqr_futures.values()))
         measured = {k: f.result() for k, f in measured_futures.items()}
         dlqr = {k: f.result() for k, f in dlqr_futures.items()}
     finally:
         if pool is not None:
-            pool.shutdown()
+            stopped = sys.exc_info()[0] is not None   # interrupted (or failed): no task queued, none left running
+            workers_left = list((getattr(pool, "_processes", None) or {}).values()) if stopped else []
+            pool.shutdown(wait=not stopped, cancel_futures=True)
+            for process in workers_left:
+                process.terminate()
 
     result = {"cases": [], "variants": list(variants)}
     for ci, case in enumerate(cases):
@@ -545,7 +588,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--workers", type=int, default=None)
     args = ap.parse_args(argv)
-    result = study(args.out_dir, quick=args.quick, workers=args.workers)
+    result = study(args.out_dir, quick=args.quick, workers=args.workers, progress=lambda t: print(t, flush=True))
     print(f"written to {args.out_dir} in {result['meta']['wall_s']:.1f} s")
     return 0
 

@@ -1,6 +1,7 @@
 """flex2's report of a run: report.json, report.md and the dissertation's figures (report_writer writes them)."""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from arm_analysis import drive as drive_analysis, loop_timing as loop_timing_analysis, report_writer
@@ -16,7 +17,11 @@ def error_table(report: dict) -> str:
     pub = report.get("published") or {}
     for name in ERROR_NAMES:
         ours = report["errors"][name]["signed"]
-        if name in pub:
+        if name in pub and name not in POSITION_ERRORS:   # a velocity: the published value gives its order only
+            p = pub[name]
+            ratio = ours / p["published"] if p["published"] else math.nan
+            rows.append(f"| {name} | {ours:.3g} | {p['published']:.3g} | ×{ratio:.2g} (order of magnitude only) |")
+        elif name in pub:
             p = pub[name]
             rows.append(f"| {name} | {ours:.6g} | {p['published']:.6g} | {100 * p['relative_difference']:+.2f} % |")
         else:

@@ -74,12 +74,13 @@ class Flex2Study:
                                           "controller": "pd_ff", "gains": "lqr", **common}))
         return runs
 
-    def summarize(self, reports: dict, failures: dict, out_dir: Path, sets: dict | None = None) -> str:
+    def summarize(self, reports: dict, failures: dict, out_dir: Path, sets: dict | None = None,
+                  progress=None) -> str:
         text = study_markdown(reports, failures)
         (out_dir / "study.json").write_text(report_writer.dumps(study_tables(reports)))
         if _truthy((sets or {}).get("implementability", True)):
             from arm_analysis.flex2 import implementability as flex2_implementability
-            flex2_implementability.study(out_dir)
+            flex2_implementability.study(out_dir, progress=progress)
             text += "\n\n" + (out_dir / "implementability.md").read_text()
         return text
 

@@ -119,7 +119,7 @@ def flex2_twin(nodes: list[NodeSpec]):
     def step_law(m):
         x = np.empty(8)
         x[0::2], x[1::2] = m.position, m.velocity
-        x_ref, rate = reference(ref["reference"], m.t_ns * 1e-9)
+        x_ref, rate = reference(ref["reference"], m.t_ns * 1e-9, ref["set_point"])
         references.append(x_ref)
         fb = law.law(x_ref, rate) if ctl["command"] == "policy" else MotorLaw(current=law.current(x, x_ref))
         current_ff = None if ff is None else feedforward_current(ff_params, ff["feedforward"], x_ref)
@@ -128,7 +128,8 @@ def flex2_twin(nodes: list[NodeSpec]):
         return driver.compose(fb, current_ff, x[[5, 7]])[0]
 
     run = run_lockstep(plant_from_config(sim), step_law, Ts, sim["duration"], DivergenceCheck(sim["divergence_limit"]))
-    references.append(reference(ref["reference"], len(references) * int(round(Ts * 1e9)) * 1e-9)[0])
+    references.append(reference(ref["reference"], len(references) * int(round(Ts * 1e9)) * 1e-9,
+                                 ref["set_point"])[0])
     run.extra["x_ref"] = np.array(references[:len(run.t)])
     return run
 
@@ -143,6 +144,7 @@ SYSTEM = System(
     nodes="arm_bringup.systems.flex2:flex2_nodes",
     twin="arm_bringup.systems.flex2:flex2_twin",
     report="arm_analysis.flex2.report",
+    geometry="arm_models.flex2.geometry:geometry",
     scenarios="arm_bringup",
     sweeps={"flex2-thesis": "arm_analysis.flex2.study:SWEEP", "flex2-drive": "arm_analysis.flex2.drive_study:SWEEP",
             "flex2-robustness": "arm_analysis.flex2.robustness:SWEEP"},

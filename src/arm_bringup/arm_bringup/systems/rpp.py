@@ -93,6 +93,7 @@ SYSTEM = System(
     nodes="arm_bringup.systems.rpp:rpp_nodes",
     twin="arm_bringup.systems.rpp:rpp_twin",
     report="arm_analysis.rpp.report",
+    geometry="arm_models.rpp.geometry:geometry",
     scenarios="arm_bringup",
     sweeps={"rpp-compare": "arm_analysis.rpp.report:SWEEP"},
     conformance=Conformance("rpp-step", {"duration": 0.2}, {"Ts": 0.005}),

@@ -14,17 +14,20 @@ from __future__ import annotations
 import math
 import os
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 
+from arm_common.errors import Interrupted
 from arm_common.paths import bags_dir
+from arm_common.stop_request import StopOnSignal
 from arm_common.motor_law import MotorLaw
 from arm_common.parameters import Param, ParameterError, check
 from arm_common.system import Conformance, NodeSpec, System
 from arm_control.rrr.parameters import RRR_CONTROLLER_PARAMETERS, RRR_REFERENCE_PARAMETERS
 from arm_control.rrr.planning import (LOCAL_METHODS, SQUARE_VERTICES, TABLE4_CASES, CaseResult,
-                                      OptimisationProgress, OptimiserSettings, run_case)
+                                      OptimisationInterrupted, OptimisationProgress, OptimiserSettings, run_case)
 from arm_motor_drive.parameters import DRIVER_PARAMETERS, require_ideal_drive
 from arm_sim.parameters import sim_schema
 from arm_models.rrr.model import orientation_range
@@ -83,17 +86,46 @@ def describe_point(case: str, x) -> str:
     return ", ".join(f"k = {v:.6f}" if n == "k" else f"alpha_1A = {math.degrees(v):.4f} deg" for n, v in zip(names, x))
 
 
-def stderr_progress(update: OptimisationProgress) -> None:
-    where = describe_point(update.case, update.best_x)
-    if update.stage == "cached":
-        print(f"rrr {update.case}: optimum from the cache: {where}, cost {update.best_cost:.4f} N m",
-              file=sys.stderr, flush=True)
-    elif update.stage == "de":
-        print(f"rrr {update.case}: DE generation {update.iteration}: best cost {update.best_cost:.4f} N m at "
-              f"{where} ({update.elapsed_s:.1f} s)", file=sys.stderr, flush=True)
-    else:
-        print(f"rrr {update.case}: {'SLSQP from' if update.stage == 'slsqp' else 'optimum'} {where}, "
-              f"cost {update.best_cost:.4f} N m ({update.elapsed_s:.1f} s)", file=sys.stderr, flush=True)
+def _duration(seconds: float) -> str:
+    seconds = int(round(seconds))
+    if seconds >= 3600:
+        return f"{seconds // 3600}h{seconds // 60 % 60:02d}m"
+    return f"{seconds // 60}m{seconds % 60:02d}s" if seconds >= 60 else f"{seconds}s"
+
+
+class OptimiserProgress:
+    """The optimisation's progress on stderr: a word before it starts, then a line at most every LINE_EVERY_S
+    (whether on a terminal or a pipe) with the time left if DE runs all its generations."""
+
+    LINE_EVERY_S = 3.0
+
+    def __init__(self, stream=None):
+        self.stream = stream
+        self.last_line = -math.inf
+
+    def say(self, text: str) -> None:
+        print(text, file=self.stream or sys.stderr, flush=True)
+
+    def __call__(self, update: OptimisationProgress) -> None:
+        where = describe_point(update.case, update.best_x)
+        if update.stage == "cached":
+            self.say(f"rrr {update.case}: optimum from the cache: {where}, cost {update.best_cost:.4f} N m")
+        elif update.stage == "start":
+            self.say(f"rrr {update.case}: optimising {' and '.join(TABLE4_CASES[update.case].optimise)}: DE, at most "
+                     f"{update.generations} generations, then SLSQP (a minute or more; Ctrl-C stops between "
+                     f"generations)")
+        elif update.stage == "de":
+            now = time.monotonic()
+            if now - self.last_line < self.LINE_EVERY_S and update.iteration < update.generations:
+                return
+            self.last_line = now
+            left = update.elapsed_s / update.iteration * (update.generations - update.iteration)
+            self.say(f"rrr {update.case}: DE generation {update.iteration}/{update.generations}: best cost "
+                     f"{update.best_cost:.4f} N m at {where} ({update.elapsed_s:.1f} s, ETA at most "
+                     f"{_duration(left)} + SLSQP)")
+        else:
+            self.say(f"rrr {update.case}: {'SLSQP from' if update.stage == 'slsqp' else 'optimum'} {where}, "
+                     f"cost {update.best_cost:.4f} N m ({update.elapsed_s:.1f} s)")
 
 
 def case_name(value) -> str:
@@ -128,8 +160,11 @@ def _planning_settings(settings: dict) -> dict:
             if p.name in PLANNING_SETTINGS or p in RRR_MODEL_PARAMETERS}
 
 
-def plan_case(settings: dict, progress=stderr_progress) -> CaseResult:
-    """The Table 4 case of the settings, its open choices settled (optimised or from the cache)."""
+def plan_case(settings: dict, progress=None) -> CaseResult:
+    """The Table 4 case of the settings, its open choices settled (optimised or from the cache).
+
+    progress: default OptimiserProgress() on stderr. SIGINT or SIGTERM stops the optimisation between two
+    generations: Interrupted (exit 130), nothing of it cached."""
     case = case_name(settings["case"])
     optimiser = {p.name: check(p, settings.get(p.name, p.default)) for p in OPTIMISER}
     planning = _planning_settings(settings)
@@ -138,9 +173,15 @@ def plan_case(settings: dict, progress=stderr_progress) -> CaseResult:
     steps = planning["duration"] / planning["Ts"]
     if abs(steps - round(steps)) > 1e-9 * steps:
         raise ParameterError("duration", planning["duration"], f"a multiple of Ts = {planning['Ts']:g} s")
-    result = run_case(case, params, settings=optimiser_settings(optimiser), alpha_1a_deg=alpha, k=k,
-                      cache_dir=cache_dir() if TABLE4_CASES[case].optimise else None, progress=progress,
-                      dt=planning["Ts"], duration=planning["duration"])
+    try:
+        with StopOnSignal() as stop:
+            result = run_case(case, params, settings=optimiser_settings(optimiser), alpha_1a_deg=alpha, k=k,
+                              cache_dir=cache_dir() if TABLE4_CASES[case].optimise else None,
+                              progress=progress or OptimiserProgress(), dt=planning["Ts"],
+                              duration=planning["duration"], should_stop=stop.requested)
+    except OptimisationInterrupted as err:
+        raise Interrupted(f"rrr {err}: not cached, no process started (the optima already in {cache_dir()} are "
+                          f"kept); the same command starts this optimisation again") from err
     if not np.all(np.isfinite(result.trajectory.tau)):
         raise ParameterError("alpha_1a_deg", alpha, "an orientation whose path stays in the workspace")
     return result
@@ -226,6 +267,7 @@ SYSTEM = System(
     nodes="arm_bringup.systems.rrr:rrr_nodes",
     twin="arm_bringup.systems.rrr:rrr_twin",
     report="arm_analysis.rrr.report",
+    geometry="arm_models.rrr.geometry:geometry",
     scenarios="arm_bringup",
     sweeps={"rrr-table4": "arm_analysis.rrr.report:SWEEP"},
     conformance=Conformance("rrr-square", {"case": "1a", "duration": 0.2}, {"Ts": 0.005}),

@@ -9,6 +9,7 @@ sim:
     b_v: 0.02
     clock: lockstep
     command: policy
+    display_hz: 30.0
     divergence_limit: 10000.0
     duration: 20.0
     g: 9.8
@@ -17,10 +18,19 @@ sim:
     k_t: 0.8
     m1: 1.0
     m2: 1.0
+    progress_every_s: 5.0
     retransmit_s: 0.5
+    run_settings: '{"L2": 0.8, "Ts": 0.001, "command": "policy", "compose": false,
+      "controller": "pd_ff", "current_limit": Infinity, "duration": 20.0, "feedforward":
+      "published", "gains": "published", "m2": 1.0, "reference": "point", "substeps":
+      10, "variant": "published"}'
+    scenario: flex2-point
     start_settle_s: 0.5
     start_timeout_s: 60.0
     substeps: 10
     system: flex2
     variant: published
     wait_for_nodes: reference,lqr_pid,feedforward,current_driver,recorder
+    window:
+    - 15.0
+    - 20.0

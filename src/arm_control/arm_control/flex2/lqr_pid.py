@@ -60,12 +60,19 @@ class LqrPid:
         self.z = self.z + dz
 
 
+# The parameters that hold each LQR design's weights (diagonals of Q and R).
+DESIGN_WEIGHTS = {"lqr": ("lqr_Q", "lqr_R"), "dlqr": ("dlqr_Q", "dlqr_R")}
+
+
 def law_from_config(c: dict) -> tuple[LqrPid, dict]:
     """The law of an `lqr_pid` configuration and its design record (K, K_i, Q, R, mode: what the run used).
 
     ValueError when the gains and the integral action do not fit (the published K_i belongs to the published K)."""
     params = Flex2Params.from_config(c)
-    design = gains.design(params, c["gains"], c["Ts"])
+    Q = R = None
+    if c["gains"] in DESIGN_WEIGHTS and DESIGN_WEIGHTS[c["gains"]][0] in c:
+        Q, R = (np.diag(c[name]) for name in DESIGN_WEIGHTS[c["gains"]])
+    design = gains.design(params, c["gains"], c["Ts"], Q, R)
     K = design["K"]
     Ki = gains.integral_gain(K, *gains.operating_linearisation(params)) if c["integral"] else None
     record = {k: v for k, v in design.items() if k != "K"}

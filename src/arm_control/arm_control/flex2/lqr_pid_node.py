@@ -13,7 +13,7 @@ from std_msgs.msg import String
 
 from arm_common import messages
 from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
-from arm_control.flex2.lqr_pid import law_from_config
+from arm_control.flex2.lqr_pid import DESIGN_WEIGHTS, law_from_config
 from arm_control.flex2.parameters import LQR_PID_PARAMETERS
 from arm_models.flex2.model import JOINT_NAMES, MOTOR_NAMES
 
@@ -34,7 +34,28 @@ class LqrPidNode(LockstepNode):
         self.get_logger().info(f"gains={c['gains']} K[0,0]={self.law.K[0, 0]:.6g} integral={c['integral']}")
         self.answer_state_and_reference(self.respond, self.pub.publish)
 
+    def check_parameters(self, cfg: dict) -> None:
+        """Live weights: only those of the design in use mean anything, and they must give a gain."""
+        changed = {name for names in DESIGN_WEIGHTS.values() for name in names if cfg[name] != self.cfg[name]}
+        used = set(DESIGN_WEIGHTS.get(cfg["gains"], ()))
+        if changed - used:
+            raise ValueError(f"{', '.join(sorted(changed - used))} do not apply to gains={cfg['gains']!r} "
+                             f"(live weights of this run: {', '.join(sorted(used)) or 'none, K is the published one'})")
+        try:
+            law_from_config(cfg)
+        except Exception as err:   # refused now, rather than failing at the step it would take effect
+            raise ValueError(f"these weights give no gain: {err}") from err
+
+    def apply_parameters(self, changes: dict) -> None:
+        """The re-designed K from this step on; the integral state is kept (no bump in K_i z)."""
+        law, design = law_from_config(self.cfg)
+        law.z = self.law.z
+        self.law = law
+        self.design_pub.publish(String(data=json.dumps(design)))
+        self.get_logger().info(f"re-designed: K[0,0]={self.law.K[0, 0]:.6g}")
+
     def respond(self, stamp, value):
+        self.step_boundary(stamp)
         x = messages.state_vector(value["state"], JOINT_NAMES)
         x_ref, rate = messages.reference_vectors(value["reference"], JOINT_NAMES)
         if self.cfg["command"] == "policy":

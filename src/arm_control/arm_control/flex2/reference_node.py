@@ -19,7 +19,8 @@ class ReferenceNode(ReferenceAheadNode):
         self.start_reference(self.cfg["Ts"])
 
     def publish_reference(self, t_ns: int):
-        x_ref, rate = reference(self.cfg["reference"], t_ns * 1e-9)
+        self.step_boundary(t_ns)   # a live set point holds from the first reference sent after it
+        x_ref, rate = reference(self.cfg["reference"], t_ns * 1e-9, self.cfg["set_point"])
         self.pub.publish(messages.reference_message(t_ns, JOINT_NAMES, x_ref, rate))
 
 

@@ -467,8 +467,9 @@ TABLE4_PUBLISHED = {
 
 
 class OptimisationProgress(NamedTuple):
-    """What the progress callback receives: stage "de" (per generation), "slsqp" (start), "done", or "cached"
-    (the optimum came from the cache)."""
+    """What the progress callback receives: stage "start" (before DE's first generation), "de" (per
+    generation), "slsqp" (start), "done", or "cached" (the optimum came from the cache). ``generations``: DE's
+    most generations (it may converge sooner), for an estimate of the time left."""
 
     case: str
     stage: str
@@ -476,6 +477,20 @@ class OptimisationProgress(NamedTuple):
     best_x: tuple
     best_cost: float
     elapsed_s: float
+    generations: int = 0
+
+
+class OptimisationInterrupted(Exception):
+    """``should_stop`` answered True between two generations (or SLSQP iterations): nothing was cached."""
+
+    def __init__(self, case: str, stage: str, iteration: int, generations: int, best_cost: float,
+                 elapsed_s: float):
+        where = (f"after DE generation {iteration} of at most {generations}" if stage == "de"
+                 else f"in SLSQP after iteration {iteration}")
+        super().__init__(f"case {case}: optimisation stopped {where} ({elapsed_s:.1f} s, best cost so far "
+                         f"{best_cost:.4f} N m)")
+        self.case, self.stage, self.iteration, self.generations = case, stage, iteration, generations
+        self.best_cost, self.elapsed_s = best_cost, elapsed_s
 
 
 @dataclass(frozen=True)
@@ -566,8 +581,10 @@ def _cache_store(cache_dir, key, record):
         os.replace(tmp, path)
 
 
-def _minimise(batched_cost, bounds, settings: OptimiserSettings, case_name: str, progress):
-    """DE (vectorised) then SLSQP with batched forward-difference gradients. Returns (x, cost, nfev)."""
+def _minimise(batched_cost, bounds, settings: OptimiserSettings, case_name: str, progress, should_stop=None):
+    """DE (vectorised) then SLSQP with batched forward-difference gradients. Returns (x, cost, nfev).
+
+    should_stop(): asked after every DE generation and SLSQP iteration; True raises OptimisationInterrupted."""
     start = time.perf_counter()
     counter = {"nfev": 0}
 
@@ -579,13 +596,21 @@ def _minimise(batched_cost, bounds, settings: OptimiserSettings, case_name: str,
     def report(stage, iteration, x, value):
         if progress is not None:
             progress(OptimisationProgress(case_name, stage, iteration, tuple(float(v) for v in x), float(value),
-                                          time.perf_counter() - start))
+                                          time.perf_counter() - start, settings.maxiter))
+
+    def stop_here(stage, iteration, value):
+        if should_stop is not None and should_stop():
+            raise OptimisationInterrupted(case_name, stage, iteration, settings.maxiter, float(value),
+                                          time.perf_counter() - start)
 
     generation = {"n": 0}
 
     def on_generation(intermediate_result):
         generation["n"] += 1
         report("de", generation["n"], intermediate_result.x, intermediate_result.fun)
+        stop_here("de", generation["n"], intermediate_result.fun)
+
+    report("start", 0, (), math.nan)
 
     de = differential_evolution(cost_columns, bounds, maxiter=settings.maxiter,
                                 popsize=settings.popsize_for(len(bounds)), strategy=settings.strategy,
@@ -606,8 +631,14 @@ def _minimise(batched_cost, bounds, settings: OptimiserSettings, case_name: str,
             counter["nfev"] += values.size
             return values[0], (values[1:] - values[0]) / step
 
+        iterations = {"n": 0}
+
+        def on_iteration(_x):
+            iterations["n"] += 1
+            stop_here("slsqp", iterations["n"], best_cost)
+
         polished = minimize(cost_and_gradient, best_x, jac=True, method="SLSQP", bounds=bounds,
-                            options={"maxiter": settings.polish_maxiter, "ftol": 1e-9})
+                            callback=on_iteration, options={"maxiter": settings.polish_maxiter, "ftol": 1e-9})
         polished_x = np.clip(np.asarray(polished.x, dtype=float), lower, upper)
         polished_cost = float(batched_cost(polished_x[None, :])[0])
         counter["nfev"] += 1
@@ -620,14 +651,15 @@ def _minimise(batched_cost, bounds, settings: OptimiserSettings, case_name: str,
 def run_case(name: str, params: RrrParams = DEFAULT_PARAMS, *, settings: OptimiserSettings = OptimiserSettings(),
              alpha_1a_deg: Optional[float] = None, k: Optional[float] = None, cache_dir=None,
              progress: Optional[Callable[[OptimisationProgress], None]] = None, dt: float = DT,
-             duration: float = PATH_DURATION) -> CaseResult:
+             duration: float = PATH_DURATION, should_stop: Optional[Callable[[], bool]] = None) -> CaseResult:
     """Run one Table 4 case (``TABLE4_CASES``), optimising what the case optimises.
 
     ``alpha_1a_deg`` / ``k`` override the table's fixed values (a user-given unreachable α_1A raises ValueError
     naming the reachable range; overriding what the case optimises is a ValueError too). ``cache_dir``: directory
     of a JSON cache (``CACHE_FILE``) of optimum results keyed by a SHA-256 of every input (default None: no
     cache). ``progress``: called with an ``OptimisationProgress`` per DE generation, at the SLSQP start and at
-    the end (or once, "cached").
+    the end (or once, "cached"). ``should_stop``: asked between generations; True raises
+    ``OptimisationInterrupted`` and caches nothing.
     """
     if name not in TABLE4_CASES:
         raise ValueError(f"unknown case {name!r}; known: {sorted(TABLE4_CASES)}")
@@ -686,7 +718,7 @@ def run_case(name: str, params: RrrParams = DEFAULT_PARAMS, *, settings: Optimis
         if progress is not None:
             progress(OptimisationProgress(name, "cached", 0, tuple(best_x.tolist()), best_cost, 0.0))
     else:
-        best_x, best_cost, nfev = _minimise(batched_cost, bounds, settings, name, progress)
+        best_x, best_cost, nfev = _minimise(batched_cost, bounds, settings, name, progress, should_stop)
     wall = time.perf_counter() - start
     if not from_cache:
         _cache_store(cache_dir, key, {"x": best_x.tolist(), "cost": best_cost, "nfev": nfev, "wall_s": wall,

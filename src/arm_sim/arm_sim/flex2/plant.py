@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 
 from arm_common.parameters import Param
-from arm_models.flex2.model import JOINT_NAMES, MOTOR_NAMES, Flex2Params, derivative, input_matrix, jacobian
+from arm_models.flex2.model import (JOINT_NAMES, MOTOR_NAMES, Flex2Params, derivative_function, input_matrix,
+                                    jacobian)
 from arm_models.flex2.parameters import FLEX2_MODEL_PARAMETERS
 from arm_sim.stiff_step import ExponentialStepper
 
@@ -24,7 +25,7 @@ class Flex2Plant:
     def __init__(self, params: Flex2Params, period: float, substeps: int):
         self.params = params
         self.period = period
-        self.stepper = ExponentialStepper(lambda x, U: derivative(params, x, U),
+        self.stepper = ExponentialStepper(derivative_function(params),
                                           lambda x: jacobian(params, x), input_matrix(params),
                                           period, substeps)
 
@@ -41,8 +42,13 @@ class Flex2Plant:
         """/joint_states: positions, velocities, and as effort the spring torque on each link and the motor
         torque k_t U on each motor [N·m]."""
         p = self.params
-        tau_s = p.b_s * (x[[5, 7]] - x[[1, 3]]) + p.k_s * (x[[4, 6]] - x[[0, 2]])
-        return x[0::2], x[1::2], np.concatenate([tau_s, p.k_t * np.asarray(current, dtype=float)])
+        th1, dth1, th2, dth2, thM1, dthM1, thM2, dthM2 = x.tolist()
+        U1, U2 = np.asarray(current, dtype=float).tolist()
+        # On scalars: the same doubles as the 2-vector expression, without its six small numpy calls a step.
+        tau_s1 = p.b_s * (dthM1 - dth1) + p.k_s * (thM1 - th1)
+        tau_s2 = p.b_s * (dthM2 - dth2) + p.k_s * (thM2 - th2)
+        effort = np.array([tau_s1, tau_s2, p.k_t * U1, p.k_t * U2])
+        return x[0::2], x[1::2], effort
 
 
 def plant_from_config(config: dict) -> Flex2Plant:

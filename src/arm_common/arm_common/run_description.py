@@ -1,0 +1,66 @@
+"""The run's description, published by the nodes themselves on /arm/run_description (no ROS here).
+
+Every node publishes one `std_msgs/String` (JSON) when it starts: its name, its resolved parameters and which
+of them are live; and one more each time a live change takes effect, with the stamp of the first step that
+used it. The topic is transient-local like /robot_description, so any recorder that joins the run keeps it
+(ours, `ros2 bag record -a`, a topic-by-topic copy). The sim's parameters carry what only the launcher knew:
+the scenario, its settings and the analysis window. `run_info(messages)` rebuilds from them the description
+the analysis reads, so a bag started by `ros2 launch`, `ros2 run` or `arm run` is analysed the same way.
+"""
+from __future__ import annotations
+
+import json
+import math
+from typing import Iterable
+
+TOPIC = "/arm/run_description"
+TYPE = "std_msgs/msg/String"
+DEPTH = 100    # start-up messages plus live changes, kept for a late recorder
+WHOLE_RUN = (0.0, math.inf)
+
+
+def message(node: str, parameters: dict, live: Iterable[str], changed_at_ns: int | None = None,
+            changed: dict | None = None) -> str:
+    """The JSON text of one node's description (`changed_at_ns`: None at start, else the step of a change)."""
+    return json.dumps({"node": node, "parameters": parameters, "live": sorted(live),
+                       "changed_at_ns": changed_at_ns, "changed": changed or {}})
+
+
+def sim_description(scenario: str, settings: dict, window) -> dict:
+    """The sim parameters that describe the run: the scenario's name, its settings (JSON) and window [s]."""
+    return {"scenario": scenario, "run_settings": json.dumps(settings, sort_keys=True, default=str),
+            "window": [float(v) for v in window]}
+
+
+def describe_run(nodes: list, scenario) -> list:
+    """The nodes of `scenario` (an arm_common.scenarios.Scenario) with the description in the sim's
+    parameters, however the run is then started (`arm run`, the launch files, the exported parameter files)."""
+    import dataclasses
+    extra = sim_description(scenario.name, scenario.settings, scenario.window)
+    return [dataclasses.replace(n, params={**n.params, **extra}) if n.name == "sim" else n for n in nodes]
+
+
+def run_info(texts: Iterable[str]) -> dict:
+    """{system, scenario, settings, window, nodes, parameter_changes} from the recorded description messages
+    ({} when there are none: a recording made before the topic existed, or by a foreign stack)."""
+    nodes, changes = {}, []
+    for text in texts:
+        item = json.loads(text)
+        if item.get("changed_at_ns") is None:
+            nodes.setdefault(item["node"], item["parameters"])
+        else:
+            changes += [{"t": item["changed_at_ns"] * 1e-9, "node": item["node"], "name": name, "value": value}
+                        for name, value in sorted(item["changed"].items())]
+    if not nodes:
+        return {}
+    info = {"nodes": nodes, "parameter_changes": sorted(changes, key=lambda c: c["t"])}
+    sim = nodes.get("sim", {})
+    if "system" in sim:
+        info["system"] = sim["system"]
+    if sim.get("scenario"):
+        info["scenario"] = sim["scenario"]
+    if sim.get("run_settings"):
+        info["settings"] = json.loads(sim["run_settings"])
+    if sim.get("window") is not None and tuple(sim["window"]) != WHOLE_RUN:
+        info["window"] = list(sim["window"])
+    return info
