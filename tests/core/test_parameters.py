@@ -15,7 +15,7 @@ def test_defaults_fill_in_and_ints_pass_as_floats():
 
 
 @pytest.mark.parametrize("name,value,fragment", [
-    ("Ts", -1.0, "[1e-07, 0.1]"), ("Ts", float("nan"), "a number"), ("variant", "x", "'published'"),
+    ("Ts", -1.0, "[1e-09, 0.1]"), ("Ts", float("nan"), "a number"), ("variant", "x", "'published'"),
     ("substeps", 2.5, "an integer"), ("duration", "20", "a number"), ("Tss", 1, "a declared parameter")])
 def test_bad_values_name_the_parameter_and_the_allowed_range(name, value, fragment):
     with pytest.raises(ParameterError) as err:

@@ -102,7 +102,7 @@ def test_bad_setting_stops_before_any_process_starts(bags):
     out = bags / "bad"
     proc = arm("run", "flex2-point", "--set", "Ts=-1", "--out", str(out), check=False)
     assert_refused_before_start(proc, out)
-    assert "'Ts'" in proc.stderr and "[1e-07, 0.1]" in proc.stderr
+    assert "'Ts'" in proc.stderr and "[1e-09, 0.1]" in proc.stderr
 
 
 def test_node_with_a_bad_parameter_file_exits_2_naming_the_parameter(tmp_path, free_domain):
@@ -113,7 +113,7 @@ def test_node_with_a_bad_parameter_file_exits_2_naming_the_parameter(tmp_path, f
     proc = subprocess.run([str(find_executable("arm_sim", "sim")), "--ros-args", "--params-file", str(bad)],
                           capture_output=True, text=True, timeout=60, env=env)
     assert proc.returncode == 2
-    assert "'Ts' = 5.0" in proc.stderr and "[1e-07, 0.1]" in proc.stderr
+    assert "'Ts' = 5.0" in proc.stderr and "[1e-09, 0.1]" in proc.stderr
     typo = tmp_path / "typo.yaml"
     typo.write_text("sim:\n  ros__parameters:\n    Tss: 0.001\n")
     proc = subprocess.run([str(find_executable("arm_sim", "sim")), "--ros-args", "--params-file", str(typo)],

@@ -10,6 +10,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Iterable
 
+# The shortest control period a schema admits: the flex2 zoh study measures stability limits down to tens of
+# nanoseconds (its most demanding case is about 40 ns).
+MIN_TS = 1e-9
+
 TYPES = ("float", "int", "bool", "str", "float_array", "str_array")
 
 

@@ -1,5 +1,5 @@
 """The current driver's parameter schema."""
-from arm_common.parameters import Param
+from arm_common.parameters import MIN_TS, Param
 
 DRIVER_PARAMETERS = (
     Param("joints", "str", "link1,link2,motor1,motor2", "joints of the state, in order (the law's columns)"),
@@ -7,7 +7,7 @@ DRIVER_PARAMETERS = (
     Param("command", "str", "policy", "zoh: send a current per step; policy: send the law over the step",
           choices=("zoh", "policy")),
     Param("use_feedforward", "bool", True, "wait for /arm/current/feedforward as well as the feedback"),
-    Param("Ts", "float", 1e-3, "control period (for the slew limit)", "s", min=1e-7, max=0.1),
+    Param("Ts", "float", 1e-3, "control period (for the slew limit)", "s", min=MIN_TS, max=0.1),
     Param("current_limit", "float", float("inf"), "largest |current| delivered to a motor", "A",
           min=0.0, allow_inf=True, live=True),
     Param("slew_rate", "float", float("inf"), "largest current change per second (zoh)", "A/s",

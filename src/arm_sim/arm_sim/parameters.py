@@ -1,11 +1,11 @@
 """The sim node's parameter schemas (defaults, units, bounds): the single source for the node, docs, launcher."""
-from arm_common.parameters import Param
+from arm_common.parameters import MIN_TS, Param
 
 # What every simulated system shares; `sim_schema(system)` adds the system parameter and the plant's own.
 SIM_COMMON_PARAMETERS = (
     Param("command", "str", "policy", "command mode: zoh = a current per step; policy = the per-step law",
           choices=("zoh", "policy")),
-    Param("Ts", "float", 1e-3, "control period", "s", min=1e-7, max=0.1),
+    Param("Ts", "float", 1e-3, "control period", "s", min=MIN_TS, max=0.1),
     Param("clock", "str", "lockstep", "lockstep: each step waits for its command (deterministic); realtime: "
           "the sim ticks on the wall clock every Ts and a command that misses its tick is not applied",
           choices=("lockstep", "realtime")),

@@ -1,5 +1,5 @@
 """Parameter schemas of the arm_control nodes (single source for defaults, bounds, docs and the launcher)."""
-from arm_common.parameters import Param
+from arm_common.parameters import MIN_TS, Param
 from arm_models.flex2.parameters import FLEX2_MODEL_PARAMETERS as MODEL_PARAMETERS
 
 LQR_PID_PARAMETERS = MODEL_PARAMETERS + (
@@ -8,7 +8,7 @@ LQR_PID_PARAMETERS = MODEL_PARAMETERS + (
     Param("integral", "bool", False, "integral action on e1, e3, e5, e7 with the published K_i (pid_ff)"),
     Param("command", "str", "policy", "zoh: a current per step; policy: the law over the step",
           choices=("zoh", "policy")),
-    Param("Ts", "float", 1e-3, "control period", "s", min=1e-7, max=0.1),
+    Param("Ts", "float", 1e-3, "control period", "s", min=MIN_TS, max=0.1),
     Param("current_limit", "float", float("inf"), "drive current limit, for anti-windup", "A",
           min=0.0, allow_inf=True),
     # The LQR weights (diagonals) of each design; live: a change re-designs K at the next step.
@@ -33,5 +33,5 @@ REFERENCE_PARAMETERS = (
           "reference holds (point: θ̃1, θ̃2; rotating: θ̃1, link 2 spins); the motors' follow them. Live: a "
           "change takes effect at the next step", "rad", min=-10.0, max=10.0, length=2, live=True),
     Param("Ts", "float", 1e-3, "control period: the reference of the next step is sent one step ahead",
-          "s", min=1e-7, max=0.1),
+          "s", min=MIN_TS, max=0.1),
 )
