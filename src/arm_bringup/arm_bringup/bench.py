@@ -74,6 +74,11 @@ def floor(duration: float, controller: str) -> float:
     return (len(run.t) - 1) / (time.perf_counter() - t0)
 
 
+def say(text: str) -> None:
+    """Progress on stderr: stdout stays the report (one JSON object with --json)."""
+    print(f"arm bench: {text}", file=sys.stderr, flush=True)
+
+
 def bench(duration: float, repeat: int, controller: str, ceiling_seconds: float) -> dict:
     runs = {layout: [] for layout in LAYOUTS}
     ceiling_runs = {layout: [] for layout in LAYOUTS}
@@ -81,10 +86,14 @@ def bench(duration: float, repeat: int, controller: str, ceiling_seconds: float)
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeat):   # interleaved, so that a change of the machine's load touches every figure
             for layout in LAYOUTS:
+                say(f"round {i + 1}/{repeat}: a {duration:g} s run, {layout} layout...")
                 runs[layout].append(stack_run(Path(tmp) / f"{layout}{i}", duration, layout, controller))
+            say(f"round {i + 1}/{repeat}: the middleware's ceilings ({ceiling_seconds:g} s each)...")
             for layout, steps_per_s in ceilings(ceiling_seconds).items():
                 ceiling_runs[layout].append(steps_per_s)
+            say(f"round {i + 1}/{repeat}: the numpy floor...")
             flo.append(floor(duration, controller))
+        say("the analysis of the distributed recording...")
         analysis = analysis_cost(Path(tmp) / "distributed0")
         errors = [json.loads((Path(tmp) / f"{layout}0" / "report.json").read_text())["errors"] for layout in LAYOUTS]
     med = statistics.median
