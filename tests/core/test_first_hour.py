@@ -117,3 +117,11 @@ def test_the_figures_file_carries_its_date_machine_and_load():
     assert "| distributed | 400 | 400 | 800 | 0.50 |" in figures.markdown(result)
     assert "| 5 ms | 1.0 / 90.0 / 9.0 / 0.0 % |" in text and "Not measured in this run" in text
     assert figures.finite({"a": [float("nan"), 1.0], "b": float("inf")}) == {"a": [None, 1.0], "b": None}
+
+
+def test_the_study_summary_gives_velocity_errors_as_an_order_not_a_percentage():
+    from arm_analysis.flex2.study import difference_cell
+    assert difference_cell({"error": "e1", "published": 0.02, "ours": 0.0201, "relative_difference": 0.005}) \
+        == "+0.50 %"
+    assert difference_cell({"error": "e2", "published": 1.5e-6, "ours": -1.46e-6,
+                            "relative_difference": -1.97}) == "×-0.97"

@@ -99,7 +99,7 @@ def test_bisection_brackets_the_measured_limit():
     assert not fi._unstable(below, m["stable_metric"])
     assert below["diverged_at"] is None
     assert fi._unstable(above, m["stable_metric"])
-    # The same verdicts straight from run_flex2.
+    # The same verdicts straight from the twin.
     run_above = simulate("flex2", {**settings, "command": "zoh", "gains": "published", "controller": "pd",
                            "substeps": 1, "Ts": 1.25 * limit, "duration": horizon})
     assert run_above.diverged_at is not None

@@ -10,7 +10,7 @@ model variant (``published``, ``physical``):
   sampled time — the reference's velocities included (they enter the Coriolis terms of A). Optionally further
   states (`extra_states`) are added to the worst case; the study adds x(0) = 0, the start every run has to
   pass through (the "worst over the trajectory" limits of docs/flex2-model.md hold there, not at x̃).
-- `measured_zoh_limit`: the same limit measured with the stack (`offline.run_flex2`, bit-identical to the ROS
+- `measured_zoh_limit`: the same limit measured with the stack (`System.simulate`, the twin bit-identical to the ROS
   run): command = zoh, gains = published, controller = pd, by bisection on a log scale over a finite horizon.
 - `dlqr_sweep`: the sampled design `gains = dlqr` (DLQR_Q/R on the zero-order-hold model at Ts) in zoh mode with
   pd_ff and the physical feedforward, 20 s runs: the windowed signed errors of Tables 3–7 and the currents.
@@ -57,7 +57,7 @@ WINDOW = (15.0, 20.0)
 # Divergence criterion of the measured limit (also written into the report).
 GROWTH_FACTOR = 10.0     # unstable if max |position error| over the horizon's last 10 % exceeds 10× the stable run's
 TAIL_FRACTION = 0.10
-CRITERION = (f"unstable = run_flex2 reports diverged_at (|x| > 1e4 or non-finite), or max |x_i − x̃_i| "
+CRITERION = (f"unstable = the twin reports diverged_at (|x| > 1e4 or non-finite), or max |x_i − x̃_i| "
              f"(i = 1, 3, 5, 7) over the last {TAIL_FRACTION:.0%} of the horizon exceeds "
              f"{GROWTH_FACTOR:g}× its value on the bracket's stable end (a Ts checked stable first)")
 # Horizons of the measured limit: the point case is affordable over 0.5 s; the rotating limit sits near 1e-6 s
@@ -77,7 +77,7 @@ def case_settings(case: dict, variant: str, **overrides) -> dict:
 
 
 def published_gain(params: fm.Flex2Params) -> np.ndarray:
-    """The published K oriented to the variant, exactly as run_flex2 uses it (gains = published)."""
+    """The published K oriented to the variant, exactly as the twin uses it (gains = published)."""
     return flex2_gains.design(params, "published")["K"]
 
 
@@ -344,7 +344,7 @@ def _markdown(result: dict) -> str:
           "velocities in the Coriolis terms; the worst sample is always t = 0, θ2 = 0: the straight arm, "
           "where det M = m1 m2 L1² L2² + m2² L1² L2² sin²θ2 is smallest and the links' modes fastest).",
           "- *linear incl. x(0)*: the same, worst also over x(0) = 0, where every run starts.",
-          f"- *measured*: bisection (2 %) with `offline.run_flex2` (the stack's numpy twin), zoh, pd; "
+          f"- *measured*: bisection (2 %) with `arm_sim.twin` (the stack's numpy twin, `System.simulate`), zoh, pd; "
           f"{result['meta']['criterion']}. **Over the stated horizon only.**", "",
           "| case | variant | linear at x̃(t) [s] | linear incl. x(0) [s] | measured [s] | first unstable [s] "
           "| horizon | steps | spec |", "|---|---|---|---|---|---|---|---|---|"]

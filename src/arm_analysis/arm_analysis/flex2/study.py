@@ -182,13 +182,22 @@ def study_markdown(reports: dict, failures: dict) -> str:
     met = sum(r["within_5pct"] for r in rows if r["error"] in POSITION_ERRORS)
     lines += ["", "## Reproduction: every visible published number (Table 3; Tables 4–7 are held out)",
               f"{met} of {sum(r['error'] in POSITION_ERRORS for r in rows)} position errors within 5 %.", "",
-              "| controller | error | published | ours | relative difference | note |", "|---|---|---|---|---|---|"]
+              "| controller | error | published | ours | relative difference (velocities: ours/published) | note |",
+              "|---|---|---|---|---|---|"]
     for r in rows:
-        rel = "–" if r["relative_difference"] is None else f"{100 * r['relative_difference']:+.2f} %"
-        lines.append(f"| {r['controller']} | {r['error']} | {r['published']:.6g} | {_fmt(r['ours'])} | {rel} | "
-                     f"{r['note']} |")
+        lines.append(f"| {r['controller']} | {r['error']} | {r['published']:.6g} | {_fmt(r['ours'])} | "
+                     f"{difference_cell(r)} | {r['note']} |")
     lines += ["", comparison_text(tables)]
     return "\n".join(lines)
+
+
+def difference_cell(row: dict) -> str:
+    """A position error's relative difference in percent; a velocity error compares by order only (a ratio)."""
+    if row["relative_difference"] is None or not row["published"]:
+        return "–"
+    if row["error"] in POSITION_ERRORS:
+        return f"{100 * row['relative_difference']:+.2f} %"
+    return f"×{row['ours'] / row['published']:.2g}"
 
 
 def comparison_text(tables: dict) -> str:
