@@ -61,3 +61,11 @@ def test_a_flag_the_study_does_not_take_is_refused(capsys):
     from arm_bringup.cli import main
     assert main(["sweep", "rpp-compare", "--samples", "3", "--out", "/nonexistent/never"]) == 2
     assert "takes no --samples" in capsys.readouterr().err
+
+
+def test_a_diverged_run_is_a_result_and_a_failed_run_fails_the_sweep():
+    from arm_bringup.sweep import sweep_exit_code
+    done = {"a": {"status": "complete", "exit_code": 0}, "b": {"status": "failed", "exit_code": 3}}
+    assert sweep_exit_code(done) == 0
+    assert sweep_exit_code({**done, "c": {"status": "failed", "exit_code": 4}}) == 4
+    assert sweep_exit_code({**done, "d": {"status": "failed", "exit_code": None}}) == 4   # its worker kept dying
