@@ -91,11 +91,10 @@ def test_analyze_reads_a_bag_without_our_metadata_like_ros2_bag_record(bags):
     proc = arm("analyze", str(bags / "foreign"), "--json", "--no-plots")
     report = json.loads(proc.stdout)
     ours = json.loads((bags / "ours" / "report.json").read_text())
-    # Same data, same errors over the same window; only what the metadata told (scenario, settings) is unknown.
-    window_errors = json.loads(arm("analyze", str(bags / "ours"), "--json", "--no-plots", "--window",
-                                   *map(str, report["window"])).stdout)["errors"]
-    assert report["errors"] == window_errors
-    assert report["scenario"] == "unknown"
+    # Without our metadata record the run still describes itself (/arm/run_description, copied like any
+    # topic): the same scenario, window and errors as the run's own report.
+    assert report["scenario"] == ours["scenario"] == "flex2-point"
+    assert report["window"] == ours["window"] and report["errors"] == ours["errors"]
     bare = bags / "bare.mcap"
     shutil.copy(next((bags / "foreign").glob("*.mcap")), bare)
     assert json.loads(arm("analyze", str(bare), "--json", "--no-plots").stdout)["errors"] == report["errors"]
