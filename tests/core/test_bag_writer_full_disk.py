@@ -1,15 +1,10 @@
 """A full disk under the bag writer (a small tmpfs this test mounts; skipped where mounting is not permitted):
 the file is cut back to its last complete chunk, and the metadata.yaml `abandon` writes counts exactly the
 messages it holds, wherever the disk ran out (a chunk, its message indexes, a metadata record)."""
-import subprocess
-
 import pytest
 import yaml
 
 pytest.importorskip("mcap")
-from mcap.exceptions import EndOfFile  # noqa: E402
-from mcap.records import Message  # noqa: E402
-from mcap.stream_reader import StreamReader  # noqa: E402
 
 from arm_common.cdr import encode_joint_state  # noqa: E402
 from arm_recording import message_definitions as md  # noqa: E402
@@ -17,31 +12,12 @@ from arm_recording.bag_reader import scan_mcap  # noqa: E402
 from arm_recording.bag_writer import RESERVE_NAME, BagWriter, qos_profiles_yaml  # noqa: E402
 
 
-@pytest.fixture
-def small_disk(tmp_path):
-    disk = tmp_path / "disk"
-    disk.mkdir()
-    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(disk)], capture_output=True,
-                             text=True)
-    if mounted.returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs here: {mounted.stderr.strip() or mounted.returncode}")
-    yield disk
-    subprocess.run(["umount", "-l", str(disk)], check=False)
-
-
-def streamed_messages(path) -> int:
-    n = 0
-    with open(path, "rb") as f:
-        try:
-            for record in StreamReader(f).records:
-                n += isinstance(record, Message)
-        except EndOfFile:
-            pass
-    return n
+pytestmark = pytest.mark.disk_size("400k")
 
 
 @pytest.mark.parametrize("chunk_size, metadata_every", [(4096, 0), (16384, 0), (65536, 0), (4096, 50)])
-def test_a_full_disk_leaves_a_file_cut_at_a_chunk_and_described_exactly(small_disk, chunk_size, metadata_every):
+def test_a_full_disk_leaves_a_file_cut_at_a_chunk_and_described_exactly(small_disk, count_streamed_messages,
+                                                                         chunk_size, metadata_every):
     try:
         writer = BagWriter(small_disk / f"bag{chunk_size}", storage_chunk_size=chunk_size)
         writer.add_topic("/joint_states", "sensor_msgs/msg/JointState", qos_profiles_yaml())
@@ -62,5 +38,5 @@ def test_a_full_disk_leaves_a_file_cut_at_a_chunk_and_described_exactly(small_di
         scan = scan_mcap(f, writer.mcap_path.stat().st_size)
     assert not scan.complete and "at a record boundary" in scan.reason
     meta = yaml.safe_load(writer.metadata_path.read_text())["rosbag2_bagfile_information"]
-    held = streamed_messages(writer.mcap_path)
+    held = count_streamed_messages(writer.mcap_path)
     assert 0 < held == meta["message_count"] == meta["topics_with_message_count"][0]["message_count"] <= k

@@ -19,36 +19,9 @@ from conftest import REPO, arm, validate_bag
 from injector import wait_until
 
 
-@pytest.fixture
-def small_disk(tmp_path):
-    """A 1 MiB tmpfs: room for about three seconds of a flex2 recording."""
-    disk = tmp_path / "disk"
-    disk.mkdir()
-    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(disk)], capture_output=True,
-                             text=True)
-    if mounted.returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs here: {mounted.stderr.strip() or mounted.returncode}")
-    yield disk
-    subprocess.run(["umount", "-l", str(disk)], check=False)
-
-
-def messages_in(mcap) -> int:
-    """The messages a streaming reader finds in a file that may end without its summary (a killed recording)."""
-    from mcap.exceptions import EndOfFile
-    from mcap.records import Message
-    from mcap.stream_reader import StreamReader
-    n = 0
-    with open(mcap, "rb") as f:
-        try:
-            for record in StreamReader(f).records:
-                n += isinstance(record, Message)
-        except EndOfFile:
-            pass
-    return n
-
-
 @pytest.mark.allow_truncated
-def test_a_full_disk_ends_the_run_with_exit_5_and_keeps_the_bag_readable_up_to_the_failure(small_disk, tmp_path):
+def test_a_full_disk_ends_the_run_with_exit_5_and_keeps_the_bag_readable_up_to_the_failure(small_disk, tmp_path,
+                                                                                            count_streamed_messages):
     out = small_disk / "run"
     proc = arm("run", "flex2-point", "--no-plots", "--out", str(out), "--set", "controller=pd",
                "--set", "duration=20", check=False)
@@ -61,7 +34,7 @@ def test_a_full_disk_ends_the_run_with_exit_5_and_keeps_the_bag_readable_up_to_t
     # The file ends at its last complete chunk, and metadata.yaml counts exactly what it holds.
     mcap = out / "run_0.mcap"
     meta = yaml.safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    held = messages_in(mcap)
+    held = count_streamed_messages(mcap)
     assert held == meta["message_count"] > 100
     # The run was ended, long before its 20 s: every state recorded is the twin's.
     rec = load_recording(out)
