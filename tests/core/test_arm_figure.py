@@ -52,6 +52,9 @@ def test_rpp_cylindrical_coordinates():
     from arm_models.rpp.geometry import BASE_HEIGHT
     f = figure("rpp", [math.pi / 2, 0.2, 0.5])
     np.testing.assert_allclose(f.chain[-1], [0.0, 0.5, BASE_HEIGHT + 0.2], atol=1e-12)
+    # Under LQR the sim's /joint_states carries the design models' auxiliary states after the joints.
+    with_aux = figure("rpp", [math.pi / 2, 0.2, 0.5, 7.0, -3.0])
+    np.testing.assert_array_equal(with_aux.chain, f.chain)
 
 
 def test_flex1_hangs_down_at_zero():

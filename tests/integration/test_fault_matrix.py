@@ -144,9 +144,11 @@ def check_row(system_name: str, node: str, phase: str, sig: str, out: Path) -> d
     row = inject(system_name, node, phase, sig, out)
     stderr = row["stderr"]
     assert "Traceback" not in stderr and "Traceback" not in row["stdout"], stderr
-    if node == "recorder" and sig == "SIGTERM" and phase != "start-up" and row["code"] == 0:
-        # A stop request, not a failure: the recorder closes once nothing came for a moment, and a lockstep
-        # loop keeps it busy to the end, so the run completes with every step (else it ends 5, named).
+    if sig == "SIGTERM" and row["code"] == 0 and (phase == "shutdown" or (node == "recorder" and phase != "start-up")):
+        # A stop request, not a failure. In shutdown SIGTERM is the very signal the launcher sends to stop each
+        # node, so a node that gets it there just stops as asked (which of the two came first is a race). The
+        # recorder closes once nothing came for a moment, and a lockstep loop keeps it busy to the end, so the
+        # run completes with every step (else it ends 5, named).
         assert "run complete" in stderr, stderr
     else:
         assert row["code"] in ((4, 5) if node == "recorder" else (4,)), stderr

@@ -98,7 +98,7 @@ class Watcher:
         import rclpy
         import rclpy.experimental
         from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
         from trajectory_msgs.msg import JointTrajectory
 
@@ -114,8 +114,13 @@ class Watcher:
         node.create_subscription(JointTrajectory, "/arm/reference",
                                  lambda m: s.on_reference(stamp_ns(m), m.joint_names, m.points[0].positions)
                                  if m.points else None, qos)
+        # Transient local like the sim's publisher: a view that matches the sim late (discovery under load)
+        # still gets the final status that ends it.
+        status_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
         node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: [
-            s.on_diagnostic(st.name, st.message, {v.key: v.value for v in st.values}) for st in m.status], 10)
+            s.on_diagnostic(st.name, st.message, {v.key: v.value for v in st.values}) for st in m.status],
+            status_qos)
         executor = rclpy.experimental.EventsExecutor(context=context)
         executor.add_node(node)
         last = 0.0

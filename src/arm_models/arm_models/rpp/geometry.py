@@ -11,7 +11,8 @@ BASE_HEIGHT = 1.0   # [m]: the carriage's d2 = 0, so that a small or negative d2
 
 def geometry(config: dict):
     def figure_of(positions) -> ArmFigure:
-        theta1, d2, d3 = (float(v) for v in positions)
+        # The joints come first; the LQR design models add auxiliary states after them (not drawn).
+        theta1, d2, d3 = (float(v) for v in list(positions)[:3])
         carriage = np.array([0.0, 0.0, BASE_HEIGHT + d2])
         tip = carriage + d3 * np.array([np.cos(theta1), np.sin(theta1), 0.0])
         chain = np.vstack([np.zeros(3), carriage, tip])
