@@ -217,8 +217,7 @@ class LockstepNode(Node):
         if not rclpy.ok():
             return
         deadline = time.monotonic() + ack_timeout_s
-        # The final status first: the recorder and `arm watch` end on it, so it must not find the budget spent.
-        for pub in sorted(self.publishers, key=lambda p: p.topic_name != "/diagnostics"):
+        for pub in self.publishers:
             pub.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic())))
 
 
