@@ -39,11 +39,10 @@ from pathlib import Path
 
 from arm_analysis.study import SweepRun
 from arm_common import scenarios, system
+from arm_common.errors import EXIT_INTERRUPTED, EXIT_NODE_FAILED
 
 # Exit codes of `arm run` that end a run for good: done, and diverged (lockstep makes it deterministic).
 FINAL_EXIT_CODES = (0, 3)
-EXIT_INTERRUPTED = 130
-EXIT_RUN_FAILED = 4   # a run failed (its reason in summary.md), as `arm run` exits when a node fails
 PROJECT_PACKAGES = ("arm_common", "arm_models", "arm_sim", "arm_control", "arm_motor_drive", "arm_recording",
                     "arm_analysis", "arm_bringup")
 NUMERIC_LIBRARIES = ("numpy", "scipy", "control")
@@ -618,7 +617,7 @@ def sweep_exit_code(entries: dict) -> int:
     """0 when every run completed or diverged (a diverged run, exit 3, is a result of the study: an unstable
     case), else 4 (a run failed)."""
     failed = [e for e in entries.values() if e["status"] == "failed" and e.get("exit_code") not in FINAL_EXIT_CODES]
-    return EXIT_RUN_FAILED if failed else 0
+    return EXIT_NODE_FAILED if failed else 0   # as `arm run` exits when a node fails
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from arm_common import cdr, run_description
+from arm_common.errors import EXIT_INTERRUPTED
 from arm_common.lockstep import StepResponder
 from arm_common.parameters import Counters, Param, ParameterError, check_change, validate
 from arm_common.readiness import PUBLISHES_KEY, READY_TOPIC, parse_publishes, publishes_value
@@ -37,7 +38,6 @@ RUN_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=Durabili
 DESCRIPTION_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              history=HistoryPolicy.KEEP_LAST, depth=run_description.DEPTH)
 EXIT_BAD_PARAMETER = 2
-EXIT_INTERRUPTED = 130
 SPIN_TIMEOUT_S = 0.05
 
 _TYPE_OF = {"float": Parameter.Type.DOUBLE, "int": Parameter.Type.INTEGER, "bool": Parameter.Type.BOOL,
