@@ -4,7 +4,8 @@
     python benchmarks/fault_matrix.py --all                # every system × node × phase × signal
     python benchmarks/fault_matrix.py --system flex2 --signal SIGSTOP
 
-Per row: the exit code, the detection time (the fault's injection to the moment the launcher knew how the
+Each row is checked as its test checks it (`check_row`: a row that fails says FAILED and why). Per row: the
+exit code, the detection time (the fault's injection to the moment the launcher knew how the
 run ends, from its `run/supervision.json`), the sim's verdict (when the sim's own time-out or the driver's
 watchdog ended the run: when the launcher read the sim's end of run, before the sim's process has closed),
 the end (to `arm run`'s exit, its analysis included) and the first line of what `arm run` said. A markdown
@@ -18,7 +19,7 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "integration"))
-from test_fault_matrix import CI_ROWS, all_rows, inject   # noqa: E402  (the rows as the tests run them)
+from test_fault_matrix import CI_ROWS, all_rows, check_row   # noqa: E402  (the rows as the tests check them)
 
 
 def first_fault_line(stderr: str) -> str:
@@ -42,12 +43,13 @@ def main(argv=None) -> int:
     for system_name, node, phase, sig in rows:
         with tempfile.TemporaryDirectory() as tmp:
             try:
-                row = inject(system_name, node, phase, sig, Path(tmp) / "run")
-            except BaseException as err:   # a row that could not be run is reported, the others go on
+                row = check_row(system_name, node, phase, sig, Path(tmp) / "run")
+            except BaseException as err:   # a row that failed its test, or could not run: said, the others go on
                 if isinstance(err, KeyboardInterrupt):
                     raise
+                how = "FAILED" if isinstance(err, AssertionError) else "not run"
                 said = " ".join(str(err).split())[:300].replace("|", "/")
-                print(f"| {system_name} | {node} | {phase} | {sig} | – | – | – | – | not run: {said} |", flush=True)
+                print(f"| {system_name} | {node} | {phase} | {sig} | – | – | – | – | {how}: {said} |", flush=True)
                 continue
         said = first_fault_line(row["stderr"]).replace("|", "/")
         verdict = "–" if row["verdict_s"] is None else f"{row['verdict_s']:.2f}"

@@ -9,22 +9,24 @@ store = rosbags_typesys.get_typestore(rosbags_typesys.Stores.ROS2_JAZZY)
 T = store.types
 
 
-def header(t_ns):
+def header(t_ns, frame_id=""):
     return T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=t_ns // 10**9, nanosec=t_ns % 10**9),
-                                    frame_id="")
+                                    frame_id=frame_id)
 
 
-def reference_joint_state(t_ns, names, pos, vel, eff):
-    msg = T["sensor_msgs/msg/JointState"](header=header(t_ns), name=list(names), position=np.array(pos, float),
-                                          velocity=np.array(vel, float), effort=np.array(eff, float))
-    return bytes(store.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
+def reference_joint_state(t_ns, names, pos, vel, eff, frame_id="", little_endian=True):
+    msg = T["sensor_msgs/msg/JointState"](header=header(t_ns, frame_id), name=list(names),
+                                          position=np.array(pos, float), velocity=np.array(vel, float),
+                                          effort=np.array(eff, float))
+    return bytes(store.serialize_cdr(msg, "sensor_msgs/msg/JointState", little_endian=little_endian))
 
 
-def reference_trajectory(t_ns, names, pos, vel, acc, eff):
+def reference_trajectory(t_ns, names, pos, vel, acc, eff, points=1):
     point = T["trajectory_msgs/msg/JointTrajectoryPoint"](
         positions=np.array(pos, float), velocities=np.array(vel, float), accelerations=np.array(acc, float),
         effort=np.array(eff, float), time_from_start=T["builtin_interfaces/msg/Duration"](sec=0, nanosec=0))
-    msg = T["trajectory_msgs/msg/JointTrajectory"](header=header(t_ns), joint_names=list(names), points=[point])
+    msg = T["trajectory_msgs/msg/JointTrajectory"](header=header(t_ns), joint_names=list(names),
+                                                   points=[point] * points)
     return bytes(store.serialize_cdr(msg, "trajectory_msgs/msg/JointTrajectory"))
 
 
@@ -86,6 +88,95 @@ def test_a_message_from_another_serialiser_reads_the_same():
     assert got.position.size == 0
 
 
+def test_a_header_with_a_frame_id_reads_the_same():
+    # Our nodes send an empty frame_id; a message from another tool may not.
+    raw = reference_joint_state(4_000_000_002, ("j1", "j2"), [1.0, 2.0], [], [3.0], frame_id="world")
+    got = cdr.joint_state_reader()(raw)
+    assert got.stamp_ns == 4_000_000_002 and got.name == ("j1", "j2")
+    assert np.array_equal(got.position, [1.0, 2.0]) and got.velocity.size == 0 and np.array_equal(got.effort, [3.0])
+
+
+def outcome(read, data):
+    """What a reader makes of `data`: its fields as comparable values, or the ValueError it rejects it with."""
+    try:
+        m = read(data)
+    except ValueError as err:
+        return "rejected", str(err)
+    return tuple(v.tobytes() if isinstance(v, np.ndarray) else v for v in vars(m).values())
+
+
+# Equal lengths, arrays split differently: (1, 0, 2), (2, 0, 1), (0, 1, 1) ... all give 76 bytes with two names.
+SPLITS = [(p, v, e) for p in range(4) for v in range(4) for e in range(4)]
+
+
+def test_a_warm_reader_reads_any_bytes_as_a_fresh_one_does():
+    """The layout cache only saves work: every message of every split, and every one-byte corruption of a
+    message whose layout it knows, reads (or is rejected) exactly as a reader that has seen nothing."""
+    warm = cdr.joint_state_reader()
+    messages = [cdr.encode_joint_state(k, ("a", "b"), *(np.arange(n) + 10.0 * k for n in split))
+                for k, split in enumerate(SPLITS)]
+    for data in messages + messages[::-1]:
+        assert outcome(warm, data) == outcome(cdr.joint_state_reader(), data)
+    for data in (messages[SPLITS.index(split)] for split in ((0, 1, 1), (3, 3, 3))):
+        for i in range(len(data)):
+            for flip in (0x01, 0xFF):
+                bad = data[:i] + bytes([data[i] ^ flip]) + data[i + 1:]
+                assert outcome(warm, bad) == outcome(cdr.joint_state_reader(), bad), f"byte {i} ^ {flip:#x}"
+    traj = cdr.encode_trajectory(3, ("q1", "q2"), [1.0, 2.0], [3.0, 4.0])
+    warm_traj = cdr.trajectory_reader()
+    warm_traj(traj)
+    for i in range(len(traj)):
+        bad = traj[:i] + bytes([traj[i] ^ 0x01]) + traj[i + 1:]
+        assert outcome(warm_traj, bad) == outcome(cdr.trajectory_reader(), bad), f"byte {i}"
+
+
+def test_a_layout_is_found_once_then_recognised():
+    found = []
+
+    def layout_of(data):
+        found.append(len(data))
+        return cdr.joint_state_layout(data)
+
+    read = cdr.Reader(layout_of, cdr.JointStateData)
+    for k in range(50):    # one layout, every stamp and value new
+        got = read(cdr.encode_joint_state(10**9 * k + k, ("m1", "m2"), [k, -k], [0.5 * k, 1.5], [2.0 * k, 3.0]))
+        assert got.stamp_ns == 10**9 * k + k and np.array_equal(got.effort, [2.0 * k, 3.0])
+    assert len(found) == 1
+
+
+def test_what_a_reader_returns_cannot_be_changed():
+    # Layouts are shared by every later message of the cache; the arrays are views of the received bytes.
+    cache = cdr.LayoutCache(cdr.joint_state_layout)
+    data = cdr.encode_joint_state(1, ("j1",), [1.0])
+    with pytest.raises(AttributeError):
+        cache.layout(data).length = 0
+    js = cdr.joint_state_reader()(data)
+    tr = cdr.trajectory_reader()(cdr.encode_trajectory(1, ("j1",), [1.0]))
+    for msg, field in ((js, "name"), (tr, "joint_names")):
+        with pytest.raises(AttributeError):
+            setattr(msg, field, ("other",))
+    with pytest.raises(ValueError):
+        js.position[0] = 2.0
+
+
+def test_rejections_say_what_is_wrong():
+    with pytest.raises(ValueError) as err:
+        cdr.stamp_of(cdr.ENCAPSULATION + b"\x07")
+    assert str(err.value) == "malformed CDR (5 bytes): no stamp"
+    big_endian = reference_joint_state(1, ("j1",), [1.0], [], [], little_endian=False)
+    with pytest.raises(ValueError) as err:
+        cdr.joint_state_reader()(big_endian)
+    assert str(err.value) == "not little-endian CDR (encapsulation 00 00, expected 00 01)"
+    parameter_list = b"\x00\x03" + reference_joint_state(1, ("j1",), [1.0], [], [])[2:]
+    with pytest.raises(ValueError) as err:   # PL_CDR_LE: the same bytes would be misread as plain CDR
+        cdr.joint_state_reader()(parameter_list)
+    assert str(err.value) == "not little-endian CDR (encapsulation 00 03, expected 00 01)"
+    two_points = reference_trajectory(1, ("q1",), [1.0], [], [], [], points=2)
+    with pytest.raises(ValueError) as err:
+        cdr.trajectory_reader()(two_points)
+    assert str(err.value) == "expected a one-point JointTrajectory"
+
+
 def test_rclpy_reads_our_bytes_as_the_standard_message():
     serialization = pytest.importorskip("rclpy.serialization")
     from sensor_msgs.msg import JointState
@@ -103,5 +194,13 @@ def test_rclpy_reads_our_bytes_as_the_standard_message():
 @pytest.mark.parametrize("cut", [3, 10, 30, -4])
 def test_truncated_bytes_are_a_value_error_not_a_crash(cut):
     whole = cdr.encode_joint_state(1, ("link1", "link2"), [1.0, 2.0], [3.0, 4.0])
-    with pytest.raises(ValueError, match="malformed CDR"):
+    with pytest.raises(ValueError, match=rf"^malformed CDR \({len(whole[:cut])} bytes\): "):
         cdr.joint_state_reader()(whole[:cut])
+
+
+def test_a_cut_in_the_last_array_is_named():
+    # The only cut no later field notices: the effort array ends the message.
+    whole = cdr.encode_joint_state(1, ("link1", "link2"), [1.0, 2.0], [3.0, 4.0], [5.0, 6.0])
+    with pytest.raises(ValueError) as err:
+        cdr.joint_state_reader()(whole[:-8])
+    assert str(err.value) == f"malformed CDR ({len(whole) - 8} bytes): an array runs past the end"

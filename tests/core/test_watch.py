@@ -10,3 +10,19 @@ def test_live_state_pairs_state_and_reference_by_stamp_and_renders():
     s.on_diagnostic("current_driver", "ok", {"steps": "1", "rejected": "2", "saturated": "0"})
     text = s.render()
     assert "link1" in text and "0.5" in text and "rejected 2" in text
+
+
+def test_the_view_ends_on_the_sims_final_status_or_when_the_sim_has_left_the_graph():
+    s = LiveState()
+    s.on_graph(["recorder"])                  # the sim not yet there: nothing has ended
+    assert not s.ended
+    s.on_graph(["recorder", "sim"])
+    s.on_diagnostic("sim", "stepping", {"steps": "3"})
+    assert not s.ended
+    s.on_diagnostic("sim", "run complete", {"exit_code": "0"})
+    assert s.ended and "sim: run complete" in s.render()
+
+    lost = LiveState()
+    lost.on_graph(["sim"])
+    lost.on_graph(["recorder"])               # gone, its final status never heard
+    assert lost.ended and "without a final status" in lost.render()

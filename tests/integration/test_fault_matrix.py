@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from arm_bringup.supervision import HANG_MARGIN_S, RECORDER_TIMEOUT_S, STOP_TIMEOUT_S
+from arm_bringup.supervision import HANG_MARGIN_S, STOP_TIMEOUT_S
 from arm_common import scenarios, system
 from arm_sim.supervisor import END_OF_RUN
 
@@ -39,8 +39,8 @@ START_TIMEOUT_S = 40.0
 # included): generous, a guarantee, not a speed figure. A hung node costs its phase's time-out on top.
 BASE_BOUND_S = 90.0
 HANG_BOUND_S = {"start-up": START_TIMEOUT_S + HANG_MARGIN_S + STOP_TIMEOUT_S,
-                "stepping": 10.0 + STOP_TIMEOUT_S + RECORDER_TIMEOUT_S,   # the sim's heartbeat; a recorder's close
-                "shutdown": STOP_TIMEOUT_S + RECORDER_TIMEOUT_S}
+                "stepping": 10.0 + 2 * STOP_TIMEOUT_S,   # the sim's heartbeat; the hung node's and the recorder's stop
+                "shutdown": 2 * STOP_TIMEOUT_S}
 STEPPING_STEPS = 3000     # a stepping row's run length: seconds of wall time on this machine
 
 

@@ -32,7 +32,9 @@ def test_live_limits_set_point_and_design_take_effect_at_a_step_and_are_recorded
     out = bags / "live"
     try:
         proc = start_run_in(run_domain, out, "duration=6")
-        wait_until(lambda: injector.clock_ns is not None, what="the run to step")
+        # Past its first steps, so that the changes below take effect at a step with steps before it (a
+        # lockstep run waits at step 0 while the nodes answer service calls: sent at once, all landed there).
+        wait_until(lambda: (injector.clock_ns or 0) >= 100_000_000, what="the run to step")
         # Refused: a read-only parameter, a value out of the schema's range, weights of a design not in use.
         ok, reason = set_parameter(injector, "sim", "duration", 5.0)
         assert not ok and "read-only" in reason, reason

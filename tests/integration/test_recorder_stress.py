@@ -63,10 +63,6 @@ def sim_step(work) -> int:
     return int(hits[-1].split()[1].split("/")[0]) if hits else 0
 
 
-# After SIGCONT the recorder logged the loss and then hung (killed after 60 + 10 s) in 2 of the last 3 runs on
-# 2026-12-18, where it had passed before: not understood yet, so it is kept out of CI's default selection
-# (README, "Not done yet"). The run still ends 5, naming the recorder.
-@pytest.mark.slow
 def test_a_stopped_recorder_does_not_hold_the_loop_and_the_gap_it_leaves_is_said(tmp_path):
     """The recorder SIGSTOPped for more steps than the writers keep (RUN_QOS_DEPTH = 1000 samples, KEEP_LAST),
     then resumed. The writers do not wait for it: the sim runs every step meanwhile. The samples older than the

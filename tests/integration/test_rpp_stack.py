@@ -3,7 +3,6 @@ bit for bit with the offline twin (the joints are decoupled: each joint of the r
 import json
 
 import numpy as np
-import pytest
 
 from arm_recording.bag_reader import joint_state_arrays, read_bag
 from arm_analysis.rpp.report import load_recording
@@ -70,9 +69,6 @@ def test_lqr_designed_by_the_stack_from_the_weights_gives_the_papers_gains(bags)
         "recorder", "rpp_reference", "rpp_controller", "current_driver", "sim"}
 
 
-# One of its three runs' recorder did not close the bag (it waited 60 s for the run's end) in 2 of 4 runs on
-# 2026-12-18, also alone: not understood yet, so it is kept out of CI's default selection (README, "Not done yet").
-@pytest.mark.slow
 def test_sweep_runs_the_three_controllers_each_equal_to_its_twin(bags):
     out = bags / "compare"
     arm("sweep", "rpp-compare", "--set", f"duration={DURATION}", "--no-plots", "--out", str(out))

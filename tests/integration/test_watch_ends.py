@@ -4,14 +4,9 @@ import subprocess
 import sys
 import time
 
-import pytest
-
 from conftest import REPO
 
 
-# Failed in both fresh-clone CI runs of 2026-12-18 (the view never heard the sim's final status) while it passes
-# when run alone: not understood yet, so it is kept out of CI's default selection (README, "Not done yet").
-@pytest.mark.slow
 def test_arm_watch_ends_when_the_run_it_watches_ends(tmp_path):
     from arm_bringup.launcher import DomainLease
     lease = DomainLease()   # a domain no other run of ours holds; `arm run` takes it over by name

@@ -11,8 +11,8 @@ Supervision (arm_bringup.supervision): the end of any process wakes the launcher
 process that ends before the run does, in start-up, stepping or shutdown, ends the run (exit 4; 5 for the
 recorder), named with how it ended, the phase and the last lines of its log; a hung one is found by the
 time-outs of its phase. Then, and when the run ends well, the rest is stopped in order: the sim, the other
-nodes, and the recorder last, which drains its queue and closes the bag (after a good run it closes by
-itself once the run's publishers are gone). SIGINT/SIGTERM to the launcher stop the run the same way (exit
+nodes, and the recorder last, which drains its queue and closes the bag (after a good run its bag must
+hold the sim's final status, else exit 5). SIGINT/SIGTERM to the launcher stop the run the same way (exit
 130); a second one kills every process at once.
 """
 from __future__ import annotations
@@ -32,7 +32,7 @@ from pathlib import Path
 import yaml
 
 from arm_bringup import layout as process_layout
-from arm_bringup.supervision import (RECORDER_TIMEOUT_S, SHUTDOWN, STOP_TIMEOUT_S, ProcessWatch, SimLog,
+from arm_bringup.supervision import (SHUTDOWN, STOP_TIMEOUT_S, ProcessWatch, SimLog,
                                      describe_exit, hang_message, process_state, stopped_processes)
 from arm_common.errors import ArmError
 from arm_common.system import NodeSpec
@@ -477,15 +477,15 @@ def _stop_in_order(procs: list[Proc], sim: Proc, rec: Proc, code: int, message: 
         if sim is not rec:
             stop([sim])
         stop(others)
-        if rec.popen.returncode is None and code == 0 and not interrupted:
-            # The recorder closes once the sim has reported the end and the run's publishers left the graph.
-            wait([rec], RECORDER_TIMEOUT_S)
-            if rec.popen.returncode is None and len(interrupted) < 2:
-                faults.append(f"{rec.label} did not close the bag within {RECORDER_TIMEOUT_S:g} s of the run's end")
+        if rec.popen.returncode is None:
+            # Every publisher has exited, its subscribers' acknowledgements awaited: nothing more can come.
+            # The recorder drains its queue and closes the bag (it need not see them leave the DDS graph).
+            stop([rec])
+            if shutdown_faults and rec.popen.returncode == EXIT_INTERRUPTED and rec is not sim:
+                faults.append(f"{rec.label} never recorded the sim's final status: the bag lacks the run's "
+                              f"summary (its log {rec.log})")
                 noticed.append(time.time())
                 faulty.append(rec)
-        if rec.popen.returncode is None:
-            stop([rec])     # it drains its queue and closes the bag
         for p in watch.wait(0.0):   # ended, and reaped by a signal's poll() before the watch reported them
             failed_now(p)
     finally:

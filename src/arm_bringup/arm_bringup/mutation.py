@@ -65,7 +65,9 @@ def run_module(name: str, keep: Path | None, time_limit: float | None = None) ->
     try:
         packages = scratch_copy(work)
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(packages + [os.environ.get("PYTHONPATH", "")]))
-        runner = f"{sys.executable} -m pytest -x -q {' '.join(tests)}"
+        # mutmut counts only exit code 1 as a kill: a mutant that breaks the module's import makes pytest exit
+        # 2 (a collection error), and is killed as surely.
+        runner = f"{sys.executable} -m pytest -x -q {' '.join(tests)} || exit 1"
         mutmut = subprocess.Popen([sys.executable, "-m", "mutmut", "run", "--paths-to-mutate", source,
                                    "--runner", runner, "--tests-dir", "tests", "--no-progress", "--simple-output"],
                                   cwd=work, env=env, stdout=subprocess.DEVNULL, start_new_session=True)
@@ -75,7 +77,8 @@ def run_module(name: str, keep: Path | None, time_limit: float | None = None) ->
             os.killpg(mutmut.pid, signal.SIGTERM)   # mutmut and the test run it started
             mutmut.wait()
         status = counts(work / ".mutmut-cache")
-        killed = status.get("ok_killed", 0) + status.get("bad_timeout", 0)
+        # "Suspicious" is mutmut's word for a kill whose tests ran slower than the baseline (load does that).
+        killed = status.get("ok_killed", 0) + status.get("bad_timeout", 0) + status.get("ok_suspicious", 0)
         total = sum(n for s, n in status.items() if s != "untested")
         report = {"module": name, "source": source, "killed": killed, "total": total,
                   "survived": status.get("bad_survived", 0), "suspicious": status.get("ok_suspicious", 0),

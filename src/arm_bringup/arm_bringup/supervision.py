@@ -14,8 +14,10 @@ Time-outs, and why each is what it is:
 - stepping: the sim prints a progress line every 0.5 s while it runs, even while it waits for a command; a
   silent controller is the driver's watchdog's (`watchdog_s`), a silent loop the sim's (`answer_timeout_s`).
   No progress line for `HEARTBEAT_TIMEOUT_S` means the sim itself is hung.
-- shutdown: every process gets `STOP_TIMEOUT_S` after the launcher's stop signal, the recorder
-  `RECORDER_TIMEOUT_S` to close the bag by itself; then SIGKILL, and the process is named.
+- shutdown: every process gets `STOP_TIMEOUT_S` after the launcher's stop signal, then SIGKILL, and the
+  process is named. The recorder is stopped once every other process has exited (each has waited for its
+  subscribers to acknowledge what it sent): it does not wait to see them leave the DDS graph, whose news
+  can come late or, for a node killed, only when its lease expires.
 """
 from __future__ import annotations
 
@@ -32,7 +34,6 @@ START_UP, STEPPING, SHUTDOWN = "start-up", "stepping", "shutdown"
 HANG_MARGIN_S = 30.0
 HEARTBEAT_TIMEOUT_S = 10.0
 STOP_TIMEOUT_S = 10.0
-RECORDER_TIMEOUT_S = 60.0
 _PROGRESS = re.compile(r"^progress (\d+)/(\d+)$")
 _SIM_ENDING = re.compile(r"\[(?:INFO|ERROR)\] \[[\d.]+\] \[sim\]: (.*?); steps=")   # the sim's last log line
 

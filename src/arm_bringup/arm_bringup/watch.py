@@ -28,7 +28,8 @@ class LiveState:
         self.references: OrderedDict[int, dict] = OrderedDict()
         self.driver: dict[str, str] = {}
         self.sim_message = ""
-        self.ended = False     # the sim's final status (it carries an exit code) has arrived
+        self.ended = False     # the sim's final status (it carries an exit code) has arrived, or the sim left
+        self.sim_seen = False  # in the DDS graph
         self.started = time.monotonic()
         self.rate_mark = (time.monotonic(), 0)
         self.rate = 0.0
@@ -55,6 +56,15 @@ class LiveState:
         elif name == "sim":
             self.sim_message = message
             self.ended = self.ended or "exit_code" in values
+
+    def on_graph(self, node_names) -> None:
+        """The graph's node names: a sim that has left it has ended the run, even if its final status never
+        reached this view (it exits a few seconds after sending it, whether or not this view acknowledged)."""
+        if "sim" in node_names:
+            self.sim_seen = True
+        elif self.sim_seen and not self.ended:
+            self.ended = True
+            self.sim_message = self.sim_message or "left the run without a final status this view received"
 
     def render(self) -> str:
         lines = [f"arm watch  t = {self.t:9.3f} s   {self.rate:7.0f} steps/s   states seen {self.steps}",
@@ -130,6 +140,7 @@ class Watcher:
                 now = time.monotonic()
                 if now - last >= REFRESH_S:
                     last = now
+                    s.on_graph(node.get_node_names())
                     self.stream.write((CLEAR if self.clear else "\n") + s.render() + "\n")
                     self.stream.flush()
         finally:

@@ -39,8 +39,10 @@ class Cursor:
     """Reads CDR field by field (the slow path: a layout not seen before)."""
 
     def __init__(self, data: bytes):
-        if data[:2] not in (b"\x00\x01", b"\x00\x03"):
-            raise ValueError("not little-endian CDR")
+        # Plain CDR_LE only: PL_CDR_LE (00 03) is a parameter list, another body the field reads would misread.
+        if data[:2] != ENCAPSULATION[:2]:
+            raise ValueError(f"not little-endian CDR (encapsulation {data[:2].hex(' ') or 'missing'}, "
+                             "expected 00 01)")
         self.data, self.pos = data, ORIGIN
 
     def align(self, n: int) -> None:

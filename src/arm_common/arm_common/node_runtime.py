@@ -9,8 +9,10 @@ return to Python after each event.
 """
 from __future__ import annotations
 
+import os
 import sys
 import time
+import traceback
 from typing import Callable, Iterable
 
 import rclpy
@@ -34,6 +36,7 @@ from arm_common.readiness import PUBLISHES_KEY, READY_TOPIC, parse_publishes, pu
 RUN_QOS_DEPTH = 1000
 RUN_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                      history=HistoryPolicy.KEEP_LAST, depth=RUN_QOS_DEPTH)
+ACK_POLL_S = 0.005   # how often a closing node looks whether its subscribers have acknowledged
 # The run's description: few messages, kept for any reader that joins late (like /robot_description).
 DESCRIPTION_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              history=HistoryPolicy.KEEP_LAST, depth=run_description.DEPTH)
@@ -213,12 +216,18 @@ class LockstepNode(Node):
     def close(self, ack_timeout_s: float = 3.0) -> None:
         """Before the process exits, let subscribers (the recorder above all) acknowledge what was sent, for
         `ack_timeout_s` in all: a stopped subscriber (SIGSTOP) never acknowledges, and a wait per publisher
-        would hold the end of the run for that long times the number of publishers."""
+        would hold the end of the run for that long times the number of publishers. The publishers are
+        waited for side by side: one slow to be acknowledged (a reader answers at the writer's next
+        heartbeat) must not spend the time of the others, the final /diagnostics status above all."""
         if not rclpy.ok():
             return
         deadline = time.monotonic() + ack_timeout_s
-        for pub in self.publishers:
-            pub.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic())))
+        pending = list(self.publishers)
+        while pending:
+            pending = [pub for pub in pending if not pub.wait_for_all_acked(Duration(seconds=0))]
+            if not pending or time.monotonic() >= deadline:
+                return
+            time.sleep(ACK_POLL_S)
 
 
 def spin_until_done(executor, node: LockstepNode, interrupted: Callable[[], bool] = lambda: False) -> None:
@@ -272,7 +281,17 @@ def run_node(factory: Callable[[], LockstepNode], args=None, own_signals: bool =
 def main_for(factory: Callable[[], LockstepNode], own_signals: bool = False) -> Callable[[], None]:
     """A console-script entry point for `factory`."""
     def main(args=None):
-        sys.exit(run_node(factory, args, own_signals))
+        try:
+            code = run_node(factory, args, own_signals)
+        except Exception:   # a callback's failure: the node failed (its traceback is for its log)
+            traceback.print_exc()
+            code = 1
+        # The node is closed (its participant, the bag). Python's own teardown would take a second or two
+        # under load, with the default SIGTERM action back: the launcher's stop signal then would kill the
+        # process and lose its exit code.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
     main.node_factory = factory   # the composed mode builds the same node in its own process
     return main
 

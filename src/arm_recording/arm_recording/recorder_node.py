@@ -6,7 +6,9 @@ The raw CDR bytes go to disk as received (no re-serialisation: rclpy pads some m
 scenario and resolved parameters (the file `run_info` names) are stored as an MCAP metadata record.
 The recording ends when the simulator has reported the end of the run and every node of the run has left
 the graph (then the queue is drained), or on SIGINT/SIGTERM (`arm_recording.end_of_run`); either way the file
-is closed with its summary and `metadata.yaml`. Small chunks keep a SIGKILLed recording readable up to its
+is closed with its summary and `metadata.yaml`. The end of the run is read from the /diagnostics messages it
+records (one reader per topic): the run has ended for the recorder exactly when the sim's final status is in
+the bag. Small chunks keep a SIGKILLed recording readable up to its
 last chunk.
 A write that fails (a full disk) ends the recording at once, the file cut at its last complete chunk
 (`BagWriter.abandon`), and the exit code is 5. Messages DDS reports lost to a reader (a recorder stalled for
@@ -22,6 +24,7 @@ import time
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.serialization import deserialize_message
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.qos import HistoryPolicy, QoSProfile
 
@@ -35,6 +38,7 @@ from arm_recording.parameters import RECORDER_PARAMETERS, RUN_TOPICS
 OFFERED_QOS = qos_profiles_yaml(reliability="reliable", durability="transient_local", history="keep_last",
                                 depth=RUN_QOS_DEPTH)
 # Keep every sample until it is written: a recorder that falls behind must slow the writers, not drop data.
+STATUS_TOPIC = "/diagnostics"   # the sim's final status there ends the run
 RECORD_QOS = QoSProfile(reliability=RUN_QOS.reliability, durability=RUN_QOS.durability,
                         history=HistoryPolicy.KEEP_ALL)
 
@@ -67,14 +71,13 @@ class RecorderNode(LockstepNode):
             raise NodeStartError(f"recorder: cannot write the bag {c['bag']}: {describe_os_error(err)}",
                                  EXIT_RECORDING) from err
         self.readers = {}
-        for topic in self.topics:
+        for topic in self.topics + [STATUS_TOPIC] * (STATUS_TOPIC not in self.topics):
             self.readers[topic] = self.create_subscription(
                 message_class(RUN_TOPICS[topic]), topic, self._writer_for(topic), RECORD_QOS, raw=True,
                 event_callbacks=SubscriptionEventCallbacks(message_lost=self._loss_counter(topic)))
         self.announced: dict[str, set[str]] = {}
         self.subscribe_ready(self.on_announced)
         self.ready_pending: float | None = None   # since when it waits to announce itself
-        self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, RUN_QOS)
         # Composed in one process with the publishers: they stay until the recorder is done.
         self.end = EndOfRun(self.run_nodes, wait_for_publishers=not composed, now=time.monotonic())
         self.create_timer(0.05, self.on_poll)
@@ -83,8 +86,12 @@ class RecorderNode(LockstepNode):
             signal.signal(signal.SIGTERM, self.on_signal)
 
     def _writer_for(self, topic):
+        recorded = topic in self.topics
+
         def write(raw: bytes):
-            if self.failed:
+            if topic == STATUS_TOPIC:
+                self.on_status(raw)
+            if self.failed or not recorded:
                 return
             now = time.time_ns()
             try:
@@ -115,7 +122,11 @@ class RecorderNode(LockstepNode):
             f"free space, then `arm reindex {bag}` makes it complete")
         self.exit_code, self.done = EXIT_RECORDING, True
 
-    def on_diagnostics(self, msg: DiagnosticArray):
+    def on_status(self, raw: bytes) -> None:
+        try:
+            msg = deserialize_message(raw, DiagnosticArray)
+        except Exception:   # any other participant may publish on /diagnostics: not the sim's, then
+            return
         for status in msg.status:
             self.end.on_status(status.name, [v.key for v in status.values])
 
@@ -149,7 +160,8 @@ class RecorderNode(LockstepNode):
         if not self.failed and self.end.may_close(time.monotonic(), self.get_node_names,
                                                   lambda: any(self.count_publishers(t) > 0 for t in self.topics)):
             if self.close_bag():
-                self.exit_code = EXIT_RECORDING if self.lost and not self.end.interrupted else self.end.exit_code
+                # Stopped by a signal after the run's end (as the launcher does), a gap is still a fault.
+                self.exit_code = EXIT_RECORDING if self.lost and self.end.run_ended else self.end.exit_code
                 self.done = True
 
     def close_bag(self) -> bool:
