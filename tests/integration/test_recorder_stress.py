@@ -20,15 +20,24 @@ from injector import wait_until
 
 
 @pytest.mark.allow_truncated
+@pytest.mark.parametrize("compose", ["false", "true"])   # the recorder in a process of its own, or with the sim
 def test_a_full_disk_ends_the_run_with_exit_5_and_keeps_the_bag_readable_up_to_the_failure(small_disk, tmp_path,
-                                                                                            count_streamed_messages):
+                                                                                            count_streamed_messages,
+                                                                                            compose):
     out = small_disk / "run"
     proc = arm("run", "flex2-point", "--no-plots", "--out", str(out), "--set", "controller=pd",
-               "--set", "duration=20", check=False)
+               "--set", "duration=20", "--set", f"compose={compose}", check=False)
     assert proc.returncode == EXIT_RECORDING, proc.stderr
     assert "Traceback" not in proc.stderr + proc.stdout
-    assert "recorder" in proc.stderr and "No space left on device" in proc.stderr, proc.stderr
-    log = (out / "run" / "logs" / "recorder.log").read_text()
+    # The run stops at the failure, long before its 20 s, also when the recorder shares the sim's process.
+    assert "recorder" in proc.stderr and "ended during stepping" in proc.stderr, proc.stderr
+    logs = sorted((out / "run" / "logs").iterdir())
+    if compose == "false":
+        assert "No space left on device" in proc.stderr, proc.stderr
+        log = (out / "run" / "logs" / "recorder.log").read_text()
+    else:   # one container: its log holds the recorder's lines
+        assert len(logs) == 1, logs
+        log = logs[0].read_text()
     assert "recording stopped: No space left on device" in log and f"arm reindex {out}" in log
 
     # The file ends at its last complete chunk, and metadata.yaml counts exactly what it holds.

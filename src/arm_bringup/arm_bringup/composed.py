@@ -7,7 +7,8 @@ script `ros2 run <package> <executable>` would start (`arm_common.system.node_fa
     composed --manifest nodes.json     (written by the launcher: [{package, executable, name, params}])
 
 The container ends as the processes of its nodes would: with the sim's end when it holds the sim (then its
-other nodes stop, as the launcher stops theirs), else with the recorder's end, else when the launcher stops
+other nodes stop, as the launcher stops theirs), or with a recording that failed before it (a full disk:
+exit 5, as the launcher ends a run whose recorder's process fails), else with the recorder's end, else when the launcher stops
 it (SIGINT/SIGTERM). A recorder that shares its process does not wait for the run's publishers to leave (its
 neighbours stay until it is done): it closes the bag once the sim has reported the end and the topics are
 quiet. A signal stops the container's other nodes, as it would stop their processes, and lets the recorder
@@ -111,8 +112,17 @@ def run(manifest: list[dict]) -> int:
         for node in nodes.values():
             node.on_built()
         sim, recorder = nodes.get("sim"), nodes.get("recorder")
-        lead = sim or recorder
-        signals.spin_until(executor, lead.finished if lead is not None else Future())
+        ended = Future()   # the sim's end of run, or the recorder's end before it (the recording failed)
+        for node in (sim, recorder):
+            if node is not None:
+                node.finished.add_done_callback(lambda _: ended.done() or ended.set_result(None))
+        signals.spin_until(executor, ended)
+        if sim is not None and recorder is not None and recorder.done and not sim.done:
+            # A full disk: the run can no longer be recorded, so it ends here, as the launcher ends a run whose
+            # recorder's own process failed. The sim stops without its final status.
+            print(f"error: node 'recorder' ended the recording during the run (exit {recorder.exit_code}): "
+                  "the run stops", file=sys.stderr, flush=True)
+            return recorder.exit_code
         code = (sim.exit_code if sim.done else EXIT_INTERRUPTED) if sim is not None else 0
         if recorder is not None:
             _drain(executor, nodes, signals)

@@ -66,8 +66,8 @@ def run_module(name: str, keep: Path | None, time_limit: float | None = None) ->
         packages = scratch_copy(work)
         env = dict(os.environ, PYTHONPATH=os.pathsep.join(packages + [os.environ.get("PYTHONPATH", "")]))
         # mutmut counts only exit code 1 as a kill: a mutant that breaks the module's import makes pytest exit
-        # 2 (a collection error), and is killed as surely.
-        runner = f"{sys.executable} -m pytest -x -q {' '.join(tests)} || exit 1"
+        # 2 (a collection error), and is killed as surely. (mutmut splits the runner, no shell: hence sh -c.)
+        runner = f"sh -c '{sys.executable} -m pytest -x -q {' '.join(tests)} || exit 1'"
         mutmut = subprocess.Popen([sys.executable, "-m", "mutmut", "run", "--paths-to-mutate", source,
                                    "--runner", runner, "--tests-dir", "tests", "--no-progress", "--simple-output"],
                                   cwd=work, env=env, stdout=subprocess.DEVNULL, start_new_session=True)
