@@ -8,6 +8,7 @@ writes a new file beside the original, which it keeps as it was.
 The CI profile runs a few hundred examples in all (well under a minute); `ARM_FUZZ_PROFILE=thorough` runs many more.
 """
 import hashlib
+import json
 import os
 import shutil
 import tempfile
@@ -241,3 +242,68 @@ def _bag_with_replaced_messages(tmp: Path, source: Path, replace: dict) -> Path:
             writer.write(channel.topic, replace.get((k, channel.topic), message.data), message.log_time,
                          message.publish_time)
     return tmp / "run"
+
+
+# -- a damaged run description -------------------------------------------------------------------------------
+GOOD_DESCRIPTION = json.dumps({"node": "sim", "parameters": {"system": "flex2", "scenario": "flex2-point",
+                                                             "run_settings": "{}", "window": [0.01, 0.03]},
+                               "live": [], "changed_at_ns": None, "changed": {}})
+JSON_VALUES = st.recursive(st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8),
+                           lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=8), inner,
+                                                                                       max_size=3), max_leaves=8)
+DESCRIPTIONS = st.one_of(
+    damaged(GOOD_DESCRIPTION.encode()).map(lambda b: b.decode(errors="replace")),   # flipped or cut text
+    JSON_VALUES.map(json.dumps),                                                       # any JSON at all
+    st.fixed_dictionaries({"node": JSON_VALUES, "parameters": JSON_VALUES, "changed_at_ns": JSON_VALUES,
+                           "changed": JSON_VALUES}).map(json.dumps),                   # the right keys, any values
+    st.fixed_dictionaries({"node": st.just("sim"), "parameters": st.fixed_dictionaries(
+        {"run_settings": JSON_VALUES, "window": JSON_VALUES})}).map(json.dumps))       # a sim's odd values
+
+
+@CHEAP
+@given(st.lists(DESCRIPTIONS, min_size=1, max_size=4))
+def test_the_run_description_reader_raises_only_its_own_error(texts):
+    from arm_common import run_description
+    try:
+        info = run_description.run_info(texts)
+    except run_description.DamagedDescription as err:
+        event("damaged")
+        assert str(err).startswith(("message ", "the sim's "))   # it says which message, or which sim value
+    else:
+        event("read")
+        assert isinstance(info, dict)
+
+
+@given(texts=st.lists(DESCRIPTIONS, min_size=1, max_size=3))
+@settings(ANALYSIS, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+def test_arm_analyze_of_a_bag_with_a_damaged_run_description_refuses_in_one_line(bag, texts, capsys):
+    from test_analysis_load import _string
+    from arm_bringup.cli import main
+    from arm_recording.bag_writer import BagWriter, qos_profiles_yaml
+    from arm_common import run_description
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = _bag_with_replaced_messages(Path(tmp), bag, {})
+        extra = Path(tmp) / "described"
+        # The copy again, with the description messages added on their topic.
+        from mcap.reader import make_reader
+        from arm_recording.message_definitions import MessageDefinition
+        with open(next(copy.glob("*.mcap")), "rb") as f, BagWriter(extra) as writer:
+            reader = make_reader(f)
+            for name, values in ((m.name, m.metadata) for m in reader.iter_metadata() if m.name != "rosbag2"):
+                writer.add_metadata(name, values)
+            writer.add_topic(run_description.TOPIC, run_description.TYPE, qos_profiles_yaml())
+            for i, text in enumerate(texts):
+                writer.write(run_description.TOPIC, _string(text), 10**9 + i, 10**9 + i)
+            topics = set()
+            for schema, channel, message in reader.iter_messages():
+                if channel.topic not in topics:
+                    topics.add(channel.topic)
+                    writer.add_topic(channel.topic, schema.name, channel.metadata["offered_qos_profiles"],
+                                     definition=MessageDefinition(schema.name, schema.data.decode(), ""))
+                writer.write(channel.topic, message.data, message.log_time, message.publish_time)
+        code = main(["analyze", str(extra), "--json", "--no-plots", "--out", str(Path(tmp) / "analysis")])
+        err = capsys.readouterr().err
+        event(f"exit {code}")
+        assert "Traceback" not in err and code in (0, EXIT_BAD_INPUT), err
+        if code:
+            assert err.strip().splitlines()[-1].startswith("arm analyze: error:"), err

@@ -282,7 +282,11 @@ def load(path) -> Recording:
         rec.run_info = {k: _json(v, f"{path}: the arm_run metadata's {k!r}") for k, v in record.items()}
     # What the nodes said about the run, recorded like any topic: it wins over the launcher's record, so
     # that a bag from `ros2 launch`, `ros2 run` or a topic-by-topic copy reads as `arm run`'s does.
-    rec.run_info.update(run_description.run_info(msg.data for _, msg in bag.messages.get(run_description.TOPIC, [])))
+    try:
+        rec.run_info.update(run_description.run_info(msg.data for _, msg in
+                                                     bag.messages.get(run_description.TOPIC, [])))
+    except run_description.DamagedDescription as err:
+        raise NotAnalysable(f"{path}: {run_description.TOPIC} {err}: the recording is damaged") from None
     for _, msg in bag.messages.get("/arm/controller_design", []):
         rec.design = _json(msg.data, f"{path}: a /arm/controller_design message")
     rec.diagnostics = [{"name": s.name, "message": s.message, "values": {v.key: v.value for v in s.values}}

@@ -40,27 +40,64 @@ def describe_run(nodes: list, scenario) -> list:
     return [dataclasses.replace(n, params={**n.params, **extra}) if n.name == "sim" else n for n in nodes]
 
 
-def run_info(texts: Iterable[str]) -> dict:
-    """{system, scenario, settings, window, nodes, parameter_changes} from the recorded description messages
-    ({} when there are none: a recording made before the topic existed, or by a foreign stack)."""
-    nodes, changes = {}, []
-    for text in texts:
+class DamagedDescription(ValueError):
+    """A description message that is not what `message` writes (the text says which and why)."""
+
+
+def _parsed(text: str) -> dict:
+    """One message, checked against the shape `message` writes."""
+    try:
         item = json.loads(text)
-        if item.get("changed_at_ns") is None:
-            nodes.setdefault(item["node"], item["parameters"])
-        else:
-            changes += [{"t": item["changed_at_ns"] * 1e-9, "node": item["node"], "name": name, "value": value}
-                        for name, value in sorted(item["changed"].items())]
-    if not nodes:
-        return {}
-    info = {"nodes": nodes, "parameter_changes": sorted(changes, key=lambda c: c["t"])}
-    sim = nodes.get("sim", {})
+    except ValueError as err:
+        raise DamagedDescription(f"not JSON ({err})") from None
+    if not isinstance(item, dict) or not isinstance(item.get("node"), str):
+        raise DamagedDescription("no node name")
+    at, changed = item.get("changed_at_ns"), item.get("changed", {})
+    if at is None and not isinstance(item.get("parameters"), dict):
+        raise DamagedDescription(f"node {item['node']!r}: no parameters")
+    if at is not None and (not isinstance(at, int) or isinstance(at, bool) or not isinstance(changed, dict)):
+        raise DamagedDescription(f"node {item['node']!r}: a change without an integer stamp and its values")
+    return item
+
+
+def _sim_fields(sim: dict) -> dict:
+    """The run's system, scenario, settings and window from the sim's parameters."""
+    info = {}
     if "system" in sim:
         info["system"] = sim["system"]
     if sim.get("scenario"):
         info["scenario"] = sim["scenario"]
     if sim.get("run_settings"):
-        info["settings"] = json.loads(sim["run_settings"])
-    if sim.get("window") is not None and tuple(sim["window"]) != WHOLE_RUN:
-        info["window"] = list(sim["window"])
+        try:
+            info["settings"] = json.loads(sim["run_settings"])
+        except (TypeError, ValueError) as err:
+            raise DamagedDescription(f"the sim's run_settings are not JSON ({err})") from None
+    window = sim.get("window")
+    if window is not None:
+        if not (isinstance(window, list) and len(window) == 2
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in window)):
+            raise DamagedDescription(f"the sim's window {window!r} is not two numbers")
+        if tuple(window) != WHOLE_RUN:
+            info["window"] = list(window)
     return info
+
+
+def run_info(texts: Iterable[str]) -> dict:
+    """{system, scenario, settings, window, nodes, parameter_changes} from the recorded description messages
+    ({} when there are none: a recording made before the topic existed, or by a foreign stack).
+    DamagedDescription names the first message that is not what the nodes write."""
+    nodes, changes = {}, []
+    for i, text in enumerate(texts):
+        try:
+            item = _parsed(text)
+        except DamagedDescription as err:
+            raise DamagedDescription(f"message {i + 1}: {err}") from None
+        if item.get("changed_at_ns") is None:
+            nodes.setdefault(item["node"], item["parameters"])
+        else:
+            changes += [{"t": item["changed_at_ns"] * 1e-9, "node": item["node"], "name": str(name), "value": value}
+                        for name, value in sorted(item["changed"].items())]
+    if not nodes:
+        return {}
+    info = {"nodes": nodes, "parameter_changes": sorted(changes, key=lambda c: c["t"])}
+    return {**info, **_sim_fields(nodes.get("sim", {}))}
