@@ -171,6 +171,9 @@ def test_rejections_say_what_is_wrong():
     with pytest.raises(ValueError) as err:   # PL_CDR_LE: the same bytes would be misread as plain CDR
         cdr.joint_state_reader()(parameter_list)
     assert str(err.value) == "not little-endian CDR (encapsulation 00 03, expected 00 01)"
+    with pytest.raises(ValueError) as err:   # nothing at all: the message says so rather than show no bytes
+        cdr.joint_state_reader()(b"")
+    assert str(err.value) == "not little-endian CDR (encapsulation missing, expected 00 01)"
     two_points = reference_trajectory(1, ("q1",), [1.0], [], [], [], points=2)
     with pytest.raises(ValueError) as err:
         cdr.trajectory_reader()(two_points)
