@@ -85,8 +85,17 @@ def test_hang_time_outs_per_phase(tmp_path):
     assert sup.hang_message(sim_log, 100.0 + sup.HEARTBEAT_TIMEOUT_S - 0.1, 0.0, 15.0) is None
     assert "no progress for 10 s near step 7" in sup.hang_message(sim_log, 100.0 + sup.HEARTBEAT_TIMEOUT_S + 0.1,
                                                                   0.0, 15.0)
-    sim_log.phase = sup.SHUTDOWN     # the shutdown's time-outs are the stop's own
-    assert sup.hang_message(sim_log, 1e6, 0.0, 15.0) is None
+    sim_log.phase, sim_log.ended_at = sup.SHUTDOWN, 200.0     # its end of run read at 200 s: it exits by itself
+    assert sup.hang_message(sim_log, 200.0 + sup.STOP_TIMEOUT_S - 0.1, 0.0, 15.0) is None
+    assert "did not exit within 10 s of its end of run" in sup.hang_message(
+        sim_log, 200.0 + sup.STOP_TIMEOUT_S + 0.1, 0.0, 15.0)   # stopped (SIGSTOP) before it could
+
+
+def test_the_end_of_run_is_timed_on_the_readers_clock(tmp_path):
+    log = tmp_path / "sim.log"
+    log.write_text(f"progress 0/10\n{END_OF_RUN} 0\n")
+    sim_log = sup.SimLog(log, now=0.0)
+    assert sim_log.read(42.0) == sup.SHUTDOWN and sim_log.ended_at == 42.0
 
 
 def test_a_composed_callbacks_exception_is_pinned_on_its_node():

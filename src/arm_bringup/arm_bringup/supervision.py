@@ -13,7 +13,9 @@ Time-outs, and why each is what it is:
   machine came up to about 20 s after its process started (measured), hence the margin.
 - stepping: the sim prints a progress line every 0.5 s while it runs, even while it waits for a command; a
   silent controller is the driver's watchdog's (`watchdog_s`), a silent loop the sim's (`answer_timeout_s`).
-  No progress line for `HEARTBEAT_TIMEOUT_S` means the sim itself is hung.
+  No progress line for `HEARTBEAT_TIMEOUT_S` means the sim itself is hung. A sim that has printed its end of
+  run exits within about 3 s (its subscribers' acknowledgements): one still there after `STOP_TIMEOUT_S` is
+  hung too.
 - shutdown: every process gets `STOP_TIMEOUT_S` after the launcher's stop signal, then SIGKILL, and the
   process is named. The recorder is stopped once every other process has exited (each has waited for its
   subscribers to acknowledge what it sent): it does not wait to see them leave the DDS graph, whose news
@@ -66,6 +68,7 @@ class SimLog:
         self.last_progress = now
         self.reason = ""
         self.end_seen_at: float | None = None     # wall time the sim's end of run was read
+        self.ended_at = 0.0                        # the same on the `now` clock of `read`
 
     def read(self, now: float) -> str:
         try:
@@ -84,7 +87,7 @@ class SimLog:
                 if self.phase == START_UP:
                     self.phase = STEPPING
             elif line.startswith(END_OF_RUN):
-                self.phase, self.end_seen_at = SHUTDOWN, time.time()
+                self.phase, self.end_seen_at, self.ended_at = SHUTDOWN, time.time(), now
             elif m := _SIM_ENDING.search(line):
                 self.reason = m[1]
         return self.phase
@@ -140,5 +143,8 @@ def hang_message(sim_log: SimLog, now: float, started_at: float, start_timeout_s
                 f"(its start_timeout_s {start_timeout_s:g} s + {HANG_MARGIN_S:g} s): it stopped answering")
     if sim_log.phase == STEPPING and now - sim_log.last_progress > HEARTBEAT_TIMEOUT_S:
         return (f"the sim printed no progress for {HEARTBEAT_TIMEOUT_S:g} s near step {sim_log.step}: "
+                "it stopped answering")
+    if sim_log.phase == SHUTDOWN and now - sim_log.ended_at > STOP_TIMEOUT_S:
+        return (f"the sim completed every step but did not exit within {STOP_TIMEOUT_S:g} s of its end of run: "
                 "it stopped answering")
     return None

@@ -224,7 +224,12 @@ class LockstepNode(Node):
         deadline = time.monotonic() + ack_timeout_s
         pending = list(self.publishers)
         while pending:
-            pending = [pub for pub in pending if not pub.wait_for_all_acked(Duration(seconds=0))]
+            try:
+                pending = [pub for pub in pending if not pub.wait_for_all_acked(Duration(seconds=0))]
+            except Exception:
+                if not rclpy.ok():   # a stop signal shut rclpy down meanwhile: stopping is what was asked
+                    return
+                raise
             if not pending or time.monotonic() >= deadline:
                 return
             time.sleep(ACK_POLL_S)
