@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from arm_models.flex2 import model as fm
+from arm_models.flex2.parameters import FLEX2_MODEL_PARAMETERS
 
 
 def energy(p, x):
@@ -20,8 +21,14 @@ def power(p, x, U=np.zeros(2), h=1e-6):
     return (energy(p, x + h * f) - energy(p, x - h * f)) / (2 * h)
 
 
-def test_physical_model_conserves_energy_without_friction_or_input():
-    p = fm.Flex2Params(variant="physical", b_s=0.0, b_v=0.0, k_a=0.0)
+# Table 2's unit masses cannot tell m2·x from x/m2: the energy balance is also checked on this arm.
+OTHER = dict(m1=1.5, m2=0.7, L1=0.9, L2=0.6)
+ARMS = pytest.mark.parametrize("arm", [{}, OTHER], ids=["table2", "other"])
+
+
+@ARMS
+def test_physical_model_conserves_energy_without_friction_or_input(arm):
+    p = fm.Flex2Params(variant="physical", b_s=0.0, b_v=0.0, k_a=0.0, **arm)
     rng = np.random.default_rng(1)
     for _ in range(20):
         x = rng.normal(size=8)
@@ -29,8 +36,9 @@ def test_physical_model_conserves_energy_without_friction_or_input():
         assert abs(power(p, x)) < 1e-3
 
 
-def test_physical_model_dissipates_exactly_what_friction_takes():
-    p = fm.Flex2Params(variant="physical")
+@ARMS
+def test_physical_model_dissipates_exactly_what_friction_takes(arm):
+    p = fm.Flex2Params(variant="physical", **arm)
     rng = np.random.default_rng(2)
     for _ in range(20):
         x = rng.normal(size=8)
@@ -96,7 +104,52 @@ def test_linearisation_at_an_equilibrium_matches_the_analytic_one(variant):
 
 
 def test_model_rejects_bad_parameters():
-    with pytest.raises(ValueError, match="variant"):
+    with pytest.raises(ValueError, match=r"^variant must be one of \('published', 'physical'\), got 'nope'$"):
         fm.Flex2Params(variant="nope")
-    with pytest.raises(ValueError, match="J must be > 0"):
-        fm.Flex2Params(J=0.0)
+
+
+@pytest.mark.parametrize("name", ["m1", "m2", "L1", "L2", "k_t", "J"])
+def test_model_rejects_a_zero_mass_length_torque_constant_or_inertia_naming_it(name):
+    with pytest.raises(ValueError, match=rf"^{name} must be > 0, got 0\.0$"):
+        fm.Flex2Params(**{name: 0.0})
+
+
+def test_model_defaults_are_the_nodes_defaults():
+    """`Flex2Params()` (the twins, the offline studies) is the arm the nodes build from their schema's defaults."""
+    schema = {p.name: p.default for p in FLEX2_MODEL_PARAMETERS}
+    assert fm.Flex2Params() == fm.Flex2Params.from_config({**schema, "Ts": 1e-3, "gains": "published"})
+    assert fm.Flex2Params.from_config({"k_s": 480.0}) == fm.Flex2Params().with_(k_s=480.0)
+    assert next(p.choices for p in FLEX2_MODEL_PARAMETERS if p.name == "variant") == fm.VARIANTS
+
+
+@pytest.mark.parametrize("variant", fm.VARIANTS)
+def test_the_currents_act_on_the_motor_accelerations_only_through_B(variant):
+    """f is affine in U with the input matrix B: f(x, U) − f(x, 0) = B U, B[5, 0] = B[7, 1] = k_t / J."""
+    p = fm.Flex2Params(variant=variant)
+    B = fm.input_matrix(p)
+    expected = np.zeros((8, 2))
+    expected[5, 0] = expected[7, 1] = p.k_t / p.J
+    assert np.array_equal(B, expected)
+    x, U = np.random.default_rng(3).normal(size=8), np.array([2.5, -1.5])
+    assert np.allclose(fm.derivative(p, x, U) - fm.derivative(p, x, np.zeros(2)), B @ U, rtol=1e-9, atol=1e-6)
+
+
+def test_joint_names_follow_the_state_order_of_the_recordings():
+    # x = (θ1, θ̇1, θ2, θ̇2, θM1, θ̇M1, θM2, θ̇M2): position = x[0::2], velocity = x[1::2], in the README's order.
+    assert fm.JOINT_NAMES == ("link1", "link2", "motor1", "motor2")
+    assert fm.MOTOR_NAMES == fm.JOINT_NAMES[2:]
+
+
+@pytest.mark.parametrize("variant", fm.VARIANTS)
+def test_jacobian_is_its_documented_central_difference(variant):
+    """Column j = (f(x + δ_j e_j) − f(x − δ_j e_j)) / (2 δ_j), δ_j = eps·max(1, |x_j|), at U = 0."""
+    p = fm.Flex2Params(variant=variant)
+    x = np.array([0.4, -3.0, 1.1, 0.5, 0.45, 20.0, 1.2, -0.2])
+    for eps, jacobian in ((1e-7, fm.jacobian(p, x)), (1e-5, fm.jacobian(p, x, eps=1e-5))):   # the default, another
+        columns = []
+        for j in range(8):
+            step = np.zeros(8)
+            step[j] = eps * max(1.0, abs(x[j]))
+            columns.append((fm.derivative(p, x + step, np.zeros(2)) - fm.derivative(p, x - step, np.zeros(2)))
+                           / (2 * step[j]))
+        assert np.array_equal(jacobian, np.column_stack(columns))

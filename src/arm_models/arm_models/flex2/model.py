@@ -25,8 +25,6 @@ from functools import lru_cache
 
 import numpy as np
 
-STATE_NAMES = ("theta1", "theta1_dot", "theta2", "theta2_dot",
-               "thetaM1", "thetaM1_dot", "thetaM2", "thetaM2_dot")
 JOINT_NAMES = ("link1", "link2", "motor1", "motor2")  # position = x[0::2], velocity = x[1::2]
 MOTOR_NAMES = ("motor1", "motor2")
 VARIANTS = ("published", "physical")
@@ -88,12 +86,6 @@ def gravity(p: Flex2Params, theta1: float, theta2: float) -> np.ndarray:
     g2 = -p.m2 * p.g * p.L2 * s12
     g1 = -(p.m1 + p.m2) * p.g * p.L1 * np.sin(theta1) + g2
     return np.array([g1, g2])
-
-
-def coriolis(p: Flex2Params, theta2: float, dtheta1: float, dtheta2: float) -> np.ndarray:
-    """Standard Coriolis/centrifugal vector h of the relative-angle double pendulum."""
-    a = p.m2 * p.L1 * p.L2 * np.sin(theta2)
-    return np.array([-a * (2 * dtheta1 * dtheta2 + dtheta2 ** 2), a * dtheta1 ** 2])
 
 
 def input_matrix(p: Flex2Params) -> np.ndarray:

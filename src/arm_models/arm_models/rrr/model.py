@@ -348,7 +348,6 @@ class RrrPlant:
 
     joint_names = ("joint1", "joint2", "joint3")
     n_inputs = 3
-    n_states = 6
 
     def __init__(self, params: RrrParams = DEFAULT_PARAMS, *, friction=(0.0, 0.0, 0.0),
                  max_substep: float = 2.5e-4):
