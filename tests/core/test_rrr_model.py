@@ -45,6 +45,7 @@ def random_states(n=20):
 def test_params_are_table_2_and_immutable():
     assert TEXTBOOK.lengths == (1.0, 1.0, 1.0)
     assert TEXTBOOK.masses == (5.0, 2.0, 1.0)
+    assert TEXTBOOK.g == 9.81
     assert TEXTBOOK.com == (0.5, 0.5, 0.5)
     assert np.allclose(TEXTBOOK.inertias, (5 * 1.01 / 12, 2 * 1.01 / 12, 1.01 / 12))  # eq 33, as appendix F
     # Table 2 prints them truncated (not rounded) to two decimals: 0.168 shows as 0.16, 0.084 as 0.08.
