@@ -44,14 +44,17 @@ HANG_BOUND_S = {"start-up": START_TIMEOUT_S + HANG_MARGIN_S + STOP_TIMEOUT_S,
 STEPPING_STEPS = 3000     # a stepping row's run length: seconds of wall time on this machine
 
 
-def run_nodes(system_name: str) -> tuple[str, list[str], float]:
-    """(scenario, the node names of its run with the recorder, Ts) of a system's conformance scenario."""
+def run_nodes(system_name: str) -> tuple[str, list[str], float, float]:
+    """(scenario, the node names of its run with the recorder, Ts, the scenario's own duration) of a system's
+    conformance scenario."""
     arm_system = system.get(system_name)
     scenario = arm_system.conformance.scenario
-    settings = scenarios.load(scenario).with_overrides(dict(arm_system.conformance.settings)).settings
+    base = scenarios.load(scenario)
+    settings = base.with_overrides(dict(arm_system.conformance.settings)).settings
     nodes = system.resolve(system_name, settings)
     sim = next(n for n in nodes if n.name == "sim")
-    return scenario, ["recorder"] + [n.name for n in nodes], float(sim.params["Ts"])
+    return (scenario, ["recorder"] + [n.name for n in nodes], float(sim.params["Ts"]),
+            float(base.settings["duration"]))
 
 
 def all_rows():
@@ -89,8 +92,10 @@ def wait_for(condition, proc, what: str, timeout_s: float = 300.0) -> None:
 
 def inject(system_name: str, node: str, phase: str, sig: str, out: Path) -> dict:
     """One row: start the run, send the signal in the phase, wait for `arm run`. Returns what happened."""
-    scenario, _, Ts = run_nodes(system_name)
-    steps = STEPPING_STEPS if phase == "stepping" else 200
+    scenario, _, Ts, duration = run_nodes(system_name)
+    # A stepping row's run is long enough to be hit while it steps, within the scenario's own length (rrr's
+    # square path is 2 s at most).
+    steps = min(STEPPING_STEPS, round(duration / Ts)) if phase == "stepping" else 200
     args = [sys.executable, "-m", "arm_bringup.cli", "run", scenario, "--no-plots", "--out", str(out),
             "--set", f"duration={steps * Ts:.6g}"]
     for setting in TIMEOUTS:
