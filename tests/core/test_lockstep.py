@@ -21,8 +21,29 @@ def test_a_newer_complete_stamp_drops_older_incomplete_ones():
     j = StampJoin(("a", "b"))
     j.add("a", 1, 1)
     j.add("a", 2, 2)
+    j.add("a", 3, 3)
     assert j.add("b", 2, 2)[0] == "complete"
-    assert 1 not in j.pending
+    assert list(j.pending) == [3]    # the step and the older one gone, the newer one still waits
+
+
+def test_a_long_run_of_answered_steps_leaves_nothing_waiting():
+    """Steps answered one after another: none stays pending, so none is ever dropped as incomplete."""
+    j = StampJoin(("state", "reference"))
+    for stamp in range(200):
+        j.add("reference", stamp, "r")
+        assert j.add("state", stamp, "s")[0] == "complete"
+        j.answered(stamp, stamp)
+    assert not j.pending and j.counters.values == {}
+
+
+def test_the_stamp_just_answered_is_a_duplicate_and_only_older_ones_are_stale():
+    j = StampJoin(("state",))
+    j.add("state", 10, "s")
+    j.answered(10, "answer-10")
+    assert j.add("state", 10, "again") == ("duplicate", "answer-10")
+    assert j.add("state", 9, "old") == ("stale", None)
+    assert j.add("state", 11, "new") == ("complete", {"state": "new"})
+    assert j.counters.values == {"duplicate_state": 1, "stale_state": 1}
 
 
 def test_a_second_copy_of_a_pending_input_is_counted_and_the_first_kept():

@@ -27,13 +27,12 @@ class StampJoin:
 
     def add(self, name: str, stamp: int, value: Any) -> tuple[str, Any]:
         """('complete', inputs) | ('duplicate', cached answer) | ('stale', None) | ('waiting', None)."""
-        if self.last_answered is not None:
+        if self.last_answered is not None and stamp <= self.last_answered:
             if stamp == self.last_answered:
                 self.counters.add(f"duplicate_{name}")
                 return "duplicate", self.answer
-            if stamp < self.last_answered:
-                self.counters.add(f"stale_{name}")
-                return "stale", None
+            self.counters.add(f"stale_{name}")
+            return "stale", None
         inputs = self.pending.setdefault(stamp, {})
         if name in inputs:
             # The first message of an input for a step is the one used: a later copy is a duplicate.
@@ -44,9 +43,9 @@ class StampJoin:
             self.pending.popitem(last=False)
             self.counters.add("dropped_incomplete")
         if all(r in inputs for r in self.required):
-            del self.pending[stamp]
-            for older in [s for s in self.pending if s < stamp]:
-                del self.pending[older]
+            # This step is done with, and so is every older one still pending: it can no longer be answered.
+            for done in [s for s in self.pending if s <= stamp]:
+                del self.pending[done]
             return "complete", inputs
         return "waiting", None
 
