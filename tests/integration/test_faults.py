@@ -203,6 +203,17 @@ def test_recorder_killed_bag_readable_by_all_and_reported_truncated(bags):
     report = json.loads(arm("analyze", str(out), "--json", "--no-plots").stdout)
     assert report["truncated"] and "reindexed after" in report["truncation_reason"]
     assert 0 < report["samples"] < 4001
+    # Decoded, not only counted: mcap_ros2 and rosbags read the same states, and so does our loader.
+    from rosbags.highlevel import AnyReader
+    from test_fault_matrix import recorded_stamps
+    with AnyReader([out]) as reader:
+        states = [reader.deserialize(raw, c.msgtype) for c, _, raw in
+                  reader.messages(connections=[c for c in reader.connections if c.topic == "/joint_states"])]
+    by_rosbags = np.unique([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in states])
+    by_mcap_ros2 = recorded_stamps(out)
+    ours = np.round(load_recording(out).t * 1e9).astype(np.int64)
+    assert np.array_equal(by_rosbags, by_mcap_ros2) and np.array_equal(by_mcap_ros2, ours)
+    assert all(len(m.position) == 4 and np.all(np.isfinite(m.position)) for m in states)
 
 
 def test_late_and_duplicated_messages_are_ignored_by_stamp(bags, run_domain):
