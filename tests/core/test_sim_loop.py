@@ -3,9 +3,10 @@ import numpy as np
 import pytest
 
 from arm_common import cdr, commands, messages
+from arm_common.errors import EXIT_DIVERGED
 from arm_common.motor_law import MotorLaw
 from arm_sim.sim_loop import SimLoop, UnsupportedCommand
-from arm_sim.supervisor import EXIT_DIVERGED, EXIT_NO_ANSWER
+from arm_sim.supervisor import EXIT_NO_ANSWER
 
 MS = 1_000_000
 read = cdr.joint_state_reader()

@@ -29,12 +29,9 @@ import rclpy.experimental
 import rclpy.signals
 from rclpy.task import Future
 
-from arm_common.errors import EXIT_RECORDING
-from arm_common.node_runtime import EXIT_BAD_PARAMETER, SPIN_TIMEOUT_S, NodeStartError
+from arm_common.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_NODE_FAILED, EXIT_RECORDING
+from arm_common.node_runtime import SPIN_TIMEOUT_S, NodeStartError
 from arm_common.system import node_factory
-
-EXIT_NODE_FAILED = 4
-EXIT_INTERRUPTED = 130
 
 
 def build_node(entry: dict, alone: bool, **node_options):
@@ -131,7 +128,7 @@ def run(manifest: list[dict]) -> int:
         return code
     except (NodeStartError, LookupError) as err:   # LookupError: an executable without a node_factory
         print(f"error: {err}", file=sys.stderr)
-        return EXIT_BAD_PARAMETER
+        return EXIT_BAD_INPUT
     except Exception as err:   # raised in a node's callback: that node failed, as its own process would have
         traceback.print_exc()
         culprit = failed_node(err, nodes)

@@ -34,16 +34,12 @@ import yaml
 from arm_bringup import layout as process_layout
 from arm_bringup.supervision import (SHUTDOWN, STOP_TIMEOUT_S, ProcessWatch, SimLog,
                                      describe_exit, hang_message, process_state, stopped_processes)
-from arm_common.errors import ArmError
+from arm_common.errors import (EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_NODE_FAILED, EXIT_RECORDING,
+                                ArmError)
 from arm_common.system import NodeSpec
 
 DOMAIN_RANGE = range(1, 101)
 LOCK_DIR = Path(os.environ.get("ARM_LOCK_DIR", "/tmp/arm_stack_domains"))
-EXIT_BAD_PARAMETER = 2
-EXIT_DIVERGED = 3
-EXIT_NODE_FAILED = 4
-EXIT_RECORDING = 5
-EXIT_INTERRUPTED = 130
 
 
 class LaunchError(RuntimeError):
@@ -203,7 +199,7 @@ def layout_setting(settings: dict) -> str:
     try:
         return process_layout.layout_setting(settings)
     except process_layout.LayoutError as err:
-        raise LaunchError(str(err), EXIT_BAD_PARAMETER) from err
+        raise LaunchError(str(err), EXIT_BAD_INPUT) from err
 
 
 def recorder_spec(bag_dir: Path, run_info_file: Path) -> NodeSpec:
@@ -230,10 +226,10 @@ class OutClaim:
         except OSError:
             self._handle.close()
             raise LaunchError(f"{bag_dir} is being written by another arm run: choose another --out",
-                              EXIT_BAD_PARAMETER) from None
+                              EXIT_BAD_INPUT) from None
         if bag_dir.exists():
             self._handle.close()
-            raise LaunchError(f"{bag_dir} exists already: choose another --out", EXIT_BAD_PARAMETER)
+            raise LaunchError(f"{bag_dir} exists already: choose another --out", EXIT_BAD_INPUT)
 
     def release(self) -> None:
         try:   # the lock file goes with the run, unless another run's file has replaced it meanwhile
@@ -265,7 +261,7 @@ def _launch_claimed(nodes, bag_dir: Path, run_info: dict, progress, domain, layo
     try:
         groups = process_layout.plan(layout, [(n.name, n.package) for n in order])
     except process_layout.LayoutError as err:
-        raise LaunchError(str(err), EXIT_BAD_PARAMETER) from err
+        raise LaunchError(str(err), EXIT_BAD_INPUT) from err
     (work / "params").mkdir(parents=True, exist_ok=True)
     (work / "logs").mkdir(exist_ok=True)
     lease = DomainLease(domain, exact=domain is not None)
@@ -398,8 +394,8 @@ def _ended(p: Proc, sim: Proc, rec: Proc, sim_log: SimLog) -> tuple[int, str] | 
     """What the end of process `p` while the sim runs means for the run; None: nothing (a recorder that shares
     its process with other nodes closes once the sim has reported the end)."""
     rc = p.popen.returncode
-    if rc == EXIT_BAD_PARAMETER:
-        return EXIT_BAD_PARAMETER, f"{p.label} rejected its parameters:\n{p.tail(5)}"
+    if rc == EXIT_BAD_INPUT:
+        return EXIT_BAD_INPUT, f"{p.label} rejected its parameters:\n{p.tail(5)}"
     if p is sim and rc == 0:
         return 0, "run complete"
     if p is sim and rc in (EXIT_DIVERGED, EXIT_NODE_FAILED):   # the sim's own verdict, with its reason

@@ -26,7 +26,7 @@ from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from arm_common import cdr, run_description
-from arm_common.errors import EXIT_INTERRUPTED
+from arm_common.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED
 from arm_common.lockstep import StepResponder
 from arm_common.parameters import Counters, Param, ParameterError, check_change, validate
 from arm_common.readiness import PUBLISHES_KEY, READY_TOPIC, parse_publishes, publishes_value
@@ -40,7 +40,6 @@ ACK_POLL_S = 0.005   # how often a closing node looks whether its subscribers ha
 # The run's description: few messages, kept for any reader that joins late (like /robot_description).
 DESCRIPTION_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              history=HistoryPolicy.KEEP_LAST, depth=run_description.DEPTH)
-EXIT_BAD_PARAMETER = 2
 SPIN_TIMEOUT_S = 0.05
 
 _TYPE_OF = {"float": Parameter.Type.DOUBLE, "int": Parameter.Type.INTEGER, "bool": Parameter.Type.BOOL,
@@ -255,7 +254,7 @@ def run_node(factory: Callable[[], LockstepNode], args=None, own_signals: bool =
             rclpy.init(args=args)
     except Exception as err:  # a malformed --params-file fails here
         print(f"error: cannot start: {err}", file=sys.stderr)
-        return EXIT_BAD_PARAMETER
+        return EXIT_BAD_INPUT
     executor = rclpy.experimental.EventsExecutor()
     node = None
     try:

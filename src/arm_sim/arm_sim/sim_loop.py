@@ -14,9 +14,10 @@ import numpy as np
 
 from arm_common import commands, messages
 from arm_common.cdr import JointStateData
+from arm_common.errors import EXIT_DIVERGED
 from arm_common.motor_law import MotorLaw
 from arm_sim.divergence import DivergenceCheck
-from arm_sim.supervisor import EXIT_DIVERGED, run_summary, watchdog_ended
+from arm_sim.supervisor import run_summary, watchdog_ended
 
 
 class UnsupportedCommand(ValueError):

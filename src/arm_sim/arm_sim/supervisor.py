@@ -13,9 +13,10 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 
+from arm_common.errors import EXIT_NODE_FAILED
+
 START, RETRANSMIT, NEVER_READY, NO_ANSWER, CLOSE = "start", "retransmit", "never_ready", "no_answer", "close"
-EXIT_DIVERGED = 3
-EXIT_NO_ANSWER = 4
+EXIT_NO_ANSWER = EXIT_NODE_FAILED   # the run ends for a node that does not answer
 PROGRESS_EVERY_S = 5.0   # the default: a line every few seconds under `ros2 launch` or `ros2 run`
 END_OF_RUN = "end of run: exit"   # the line the sim prints when it ends the run (the launcher reads it)
 

@@ -25,6 +25,7 @@ import numpy as np
 from arm_analysis.flex2.analysis import POSITION_ERRORS
 from arm_analysis.flex2.published import TABLE3
 from arm_analysis.study import SweepRun
+from arm_common.errors import EXIT_DIVERGED
 from arm_models.flex2.parameters import FLEX2_MODEL_PARAMETERS, PLANT_PREFIX
 
 CONTROLLERS = ("pd", "pd_ff", "pid_ff")
@@ -33,7 +34,6 @@ STUDY_KEYS = ("samples", "seed", "spread", "controllers")
 DEFAULT_SAMPLES, DEFAULT_SEED, DEFAULT_SPREAD = 12, 0, 0.1
 PERCENTILES = (5, 25, 50, 75, 95)
 SENSITIVITY_ERRORS = ("e1", "e5")
-EXIT_DIVERGED = 3
 SIGNIFICANT = 6   # digits kept of a drawn value: readable settings, far below any effect
 
 
