@@ -404,8 +404,9 @@ def _ended(p: Proc, sim: Proc, rec: Proc, sim_log: SimLog) -> tuple[int, str] | 
         return rc, f"{who} ended the run with exit code {rc}: {reason}"
     if p is rec and rc == 0 and sim_log.phase == SHUTDOWN:
         return None
-    return EXIT_RECORDING if p is rec else EXIT_NODE_FAILED, (f"{p.label} ended during {sim_log.where()}: {describe_exit(rc)}; the last "
-                              f"lines of its log {p.log}:\n{indent(p.tail(5))}")
+    code = EXIT_RECORDING if p is rec else EXIT_NODE_FAILED
+    return code, (f"{p.label} ended during {sim_log.where()}: {describe_exit(rc)}; the last lines of its log "
+                  f"{p.log}:\n{indent(p.tail(5))}")
 
 
 def _failed_in_shutdown(p: Proc, rec: Proc) -> bool:
@@ -434,14 +435,16 @@ def _stop_in_order(procs: list[Proc], sim: Proc, rec: Proc, code: int, message: 
     watch = ProcessWatch([p for p in procs if p.popen.poll() is None])
     shutdown_faults = code == 0 and not interrupted
 
+    def fault(p: Proc, text: str) -> None:
+        faults.append(text)
+        noticed.append(time.time())
+        faulty.append(p)
+
     def failed_now(p: Proc) -> None:
         if shutdown_faults and p is not sim and _failed_in_shutdown(p, rec):
             how = "by itself" if not p.asked_to_stop else "while it stopped"
-            faults.append(f"{p.label} ended {how} during shutdown (after the last step): "
-                          f"{describe_exit(p.popen.returncode)}; the last lines of its log {p.log}:\n"
-                          f"{indent(p.tail(5))}")
-            noticed.append(time.time())
-            faulty.append(p)
+            fault(p, f"{p.label} ended {how} during shutdown (after the last step): "
+                     f"{describe_exit(p.popen.returncode)}; the last lines of its log {p.log}:\n{indent(p.tail(5))}")
 
     def wait(group: list[Proc], timeout_s: float) -> None:
         deadline = time.monotonic() + timeout_s
@@ -458,10 +461,7 @@ def _stop_in_order(procs: list[Proc], sim: Proc, rec: Proc, code: int, message: 
             if p.popen.returncode is None:
                 if len(interrupted) < 2:
                     state = " (process state T: SIGSTOP)" if process_state(p.popen.pid) in ("T", "t") else ""
-                    faults.append(f"{p.label} did not stop within {timeout_s:g} s of the stop signal{state}: "
-                                  "killed")
-                    noticed.append(time.time())
-                    faulty.append(p)
+                    fault(p, f"{p.label} did not stop within {timeout_s:g} s of the stop signal{state}: killed")
                 p.signal(signal.SIGKILL)
                 p.popen.wait()
 
@@ -477,11 +477,9 @@ def _stop_in_order(procs: list[Proc], sim: Proc, rec: Proc, code: int, message: 
             # Every publisher has exited, its subscribers' acknowledgements awaited: nothing more can come.
             # The recorder drains its queue and closes the bag (it need not see them leave the DDS graph).
             stop([rec])
-            if shutdown_faults and rec.popen.returncode == EXIT_INTERRUPTED and rec is not sim:
-                faults.append(f"{rec.label} never recorded the sim's final status: the bag lacks the run's "
-                              f"summary (its log {rec.log})")
-                noticed.append(time.time())
-                faulty.append(rec)
+            if shutdown_faults and rec.popen.returncode == EXIT_INTERRUPTED:
+                fault(rec, f"{rec.label} never recorded the sim's final status: the bag lacks the run's summary "
+                           f"(its log {rec.log})")
         for p in watch.wait(0.0):   # ended, and reaped by a signal's poll() before the watch reported them
             failed_now(p)
     finally:
