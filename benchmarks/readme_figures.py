@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import subprocess
 import sys
@@ -89,17 +88,6 @@ def suite_time() -> dict:
     proc = subprocess.run([str(ROOT / "arm"), "test", "-q"], capture_output=True, text=True, cwd=ROOT)
     last = (proc.stdout.strip().splitlines() or [""])[-1]
     return {"wall_s": round(time.monotonic() - t0, 1), "exit_code": proc.returncode, "pytest": last}
-
-
-def finite(value):
-    """Strict JSON: a non-finite float (a latency never measured) becomes null."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: finite(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [finite(v) for v in value]
-    return value
 
 
 def _layouts(b: dict) -> dict:
@@ -197,7 +185,7 @@ def main(argv=None) -> int:
         a.out.write_text(markdown(json.loads(a.out.with_suffix(".json").read_text())))
         return 0
     try:
-        import arm_bringup  # noqa: F401
+        from arm_analysis.report_writer import null_non_finite
     except ImportError:
         raise SystemExit('readme_figures: the project is not importable: run `eval "$(./arm env)"` first')
     result = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "commit": commit(),
@@ -209,7 +197,7 @@ def main(argv=None) -> int:
         result["suite"] = suite_time()
     result["machine_after"] = machine()
     a.out.write_text(markdown(result))
-    a.out.with_suffix(".json").write_text(json.dumps(finite(result), indent=2, allow_nan=False, default=str))
+    a.out.with_suffix(".json").write_text(json.dumps(null_non_finite(result), indent=2, allow_nan=False, default=str))
     say(f"written to {a.out} and {a.out.with_suffix('.json')}")
     return 0
 

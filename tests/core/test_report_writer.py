@@ -92,3 +92,11 @@ def test_every_system_report_module_writes_through_it(system):
     assert "report_writer.write(" in source and "report.json\").write_text" not in source
     for name in ("analyse_recording", "report_of", "markdown"):
         assert callable(getattr(module, name))
+
+
+def test_the_plain_strict_copy_nulls_non_finite_numbers_at_any_depth():
+    """What the sweep's summary.json, the robustness table and docs/figures.json are written through."""
+    data = report_writer.null_non_finite({"a": math.nan, "b": [math.inf, 1.5], "c": {"d": -math.inf}})
+    assert json.dumps(data, allow_nan=False) == '{"a": null, "b": [null, 1.5], "c": {"d": null}}'
+    table = {"a": [1.0, math.nan, (2, math.inf)], 3: {"b": -math.inf, "c": "text"}}
+    assert report_writer.null_non_finite(table) == {"a": [1.0, None, [2, None]], "3": {"b": None, "c": "text"}}

@@ -52,11 +52,6 @@ def test_only_a_final_outcome_of_the_same_hash_counts_as_done(tmp_path):
     assert done == {"ok", "diverged"}
 
 
-def test_the_summary_json_is_strict():
-    data = sweep._sanitize({"a": math.nan, "b": [math.inf, 1.5], "c": {"d": -math.inf}})
-    assert json.dumps(data, allow_nan=False) == '{"a": null, "b": [null, 1.5], "c": {"d": null}}'
-
-
 def test_a_flag_the_study_does_not_take_is_refused(capsys):
     from arm_bringup.cli import main
     assert main(["sweep", "rpp-compare", "--samples", "3", "--out", "/nonexistent/never"]) == 2

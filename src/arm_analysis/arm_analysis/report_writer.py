@@ -54,6 +54,18 @@ def strict(report: dict) -> dict:
     return out
 
 
+def null_non_finite(value):
+    """A copy that strict JSON can hold, the plain way: non-finite floats → None (no record of what they were:
+    for tables whose readers take null as "not measured"); keys → str, tuples → lists."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {str(k): null_non_finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [null_non_finite(v) for v in value]
+    return value
+
+
 def dumps(report: dict) -> str:
     """report.json's text."""
     return json.dumps(strict(report), indent=2, allow_nan=False)

@@ -37,6 +37,7 @@ import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from arm_analysis.report_writer import null_non_finite
 from arm_analysis.study import SweepRun
 from arm_common import scenarios, system
 from arm_common.errors import EXIT_INTERRUPTED, EXIT_NODE_FAILED
@@ -279,17 +280,6 @@ class Ledger:
         if self.ran:
             eta = _fmt_s((time.monotonic() - self.t0) / self.ran * left)
         return f"[{done}/{self.total} done, {failed} failed, {running} running, ETA {eta}]"
-
-
-def _sanitize(value):
-    """Strict JSON: non-finite floats become null."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {str(k): _sanitize(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_sanitize(v) for v in value]
-    return value
 
 
 @dataclass
@@ -544,7 +534,7 @@ def _write_summary(sweep, name, runs, reports, failures, ledger, out_dir, result
     data = {"sweep": name, "code_version": version, "git_commit": git_commit(), "where": where, "jobs": jobs,
             "wall_s": wall, "interrupted": interrupted, "counts": counts, "sets": sets, "runs": runs_json,
             "reports": reports}
-    (out_dir / "summary.json").write_text(json.dumps(_sanitize(data), indent=2, allow_nan=False, default=str))
+    (out_dir / "summary.json").write_text(json.dumps(null_non_finite(data), indent=2, allow_nan=False, default=str))
     return summary
 
 

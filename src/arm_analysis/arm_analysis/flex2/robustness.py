@@ -24,6 +24,7 @@ import numpy as np
 
 from arm_analysis.flex2.analysis import POSITION_ERRORS
 from arm_analysis.flex2.published import TABLE3
+from arm_analysis.report_writer import null_non_finite
 from arm_analysis.study import SweepRun
 from arm_common.errors import EXIT_DIVERGED
 from arm_models.flex2.parameters import FLEX2_MODEL_PARAMETERS, PLANT_PREFIX
@@ -84,7 +85,7 @@ class Flex2Robustness:
     def summarize(self, reports: dict, failures: dict, out_dir: Path, sets: dict | None = None) -> str:
         sets = sets or {}
         table = study_table(reports, failures, _controllers(sets), nominal(sets))
-        (out_dir / "robustness.json").write_text(json.dumps(_strict(table), indent=2, allow_nan=False))
+        (out_dir / "robustness.json").write_text(json.dumps(null_non_finite(table), indent=2, allow_nan=False))
         figure = plot(table, out_dir)
         return markdown(table, sets, figure)
 
@@ -183,14 +184,6 @@ def sensitivity(stable: list[dict]) -> dict:
     return {"rho": rho, "mean_abs_rho": score, "ranking": ranking}
 
 
-def _strict(value):
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _strict(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_strict(v) for v in value]
-    return value
 
 
 # -- the summary ------------------------------------------------------------------------------------------
