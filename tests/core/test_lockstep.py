@@ -9,12 +9,15 @@ def test_completes_once_all_inputs_of_a_stamp_arrived_in_any_order():
 
 
 def test_duplicates_get_the_cached_answer_and_stale_inputs_are_counted():
+    """The stamp just answered is a duplicate, only older ones are stale, and a newer one goes on."""
     j = StampJoin(("state",))
     j.add("state", 10, "s")
     j.answered(10, "answer-10")
     assert j.add("state", 10, "s") == ("duplicate", "answer-10")
+    assert j.add("state", 9, "old") == ("stale", None)
     assert j.add("state", 5, "old") == ("stale", None)
-    assert j.counters["duplicate_state"] == 1 and j.counters["stale_state"] == 1
+    assert j.add("state", 11, "new") == ("complete", {"state": "new"})
+    assert j.counters.values == {"duplicate_state": 1, "stale_state": 2}
 
 
 def test_a_newer_complete_stamp_drops_older_incomplete_ones():
@@ -34,16 +37,6 @@ def test_a_long_run_of_answered_steps_leaves_nothing_waiting():
         assert j.add("state", stamp, "s")[0] == "complete"
         j.answered(stamp, stamp)
     assert not j.pending and j.counters.values == {}
-
-
-def test_the_stamp_just_answered_is_a_duplicate_and_only_older_ones_are_stale():
-    j = StampJoin(("state",))
-    j.add("state", 10, "s")
-    j.answered(10, "answer-10")
-    assert j.add("state", 10, "again") == ("duplicate", "answer-10")
-    assert j.add("state", 9, "old") == ("stale", None)
-    assert j.add("state", 11, "new") == ("complete", {"state": "new"})
-    assert j.counters.values == {"duplicate_state": 1, "stale_state": 1}
 
 
 def test_a_second_copy_of_a_pending_input_is_counted_and_the_first_kept():
