@@ -158,18 +158,25 @@ def test_a_cluster_sweep_survives_a_killed_worker_and_equals_the_embedded_one(cl
     assert summary["counts"] == {"complete": 3, "failed": 0, "interrupted": 0, "skipped": 0}
 
 
-def test_an_interrupted_sweep_keeps_what_finished_and_resumes(embedded, tmp_path):
-    embedded_out, proc = embedded
-    assert "3/3 done, 0 failed" in proc.stderr
+def _interrupt_the_resumed_run(embedded_out: Path, tmp_path: Path, sig: int) -> tuple[Path, int, str]:
+    """A copy of the finished sweep without s002_pd, resumed, and `sig` sent once s002_pd's nodes have started:
+    (the copy, the sweep's exit code, its stderr)."""
     out = tmp_path / "sweep"
     shutil.copytree(embedded_out, out, symlinks=True)
     shutil.rmtree(out / "s002_pd")
     sweep = subprocess.Popen([sys.executable, "-m", "arm_bringup.cli", "sweep", *STUDY, "--out", str(out)],
                              cwd=REPO, text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     _wait_until(lambda: _attempt_started(out, "s002_pd"), "s002_pd's nodes", sweep)
-    sweep.send_signal(signal.SIGINT)
+    sweep.send_signal(sig)
     _, stderr = sweep.communicate(timeout=300)
-    assert sweep.returncode == 130, stderr
+    return out, sweep.returncode, stderr
+
+
+def test_an_interrupted_sweep_keeps_what_finished_and_resumes(embedded, tmp_path):
+    embedded_out, proc = embedded
+    assert "3/3 done, 0 failed" in proc.stderr
+    out, code, stderr = _interrupt_the_resumed_run(embedded_out, tmp_path, signal.SIGINT)
+    assert code == 130, stderr
     assert "2 of 3 runs already complete" in stderr and "skipped" in stderr
     assert f"kept 2 of 3 finished runs in {out}" in stderr and "resume with: arm sweep flex2-robustness" in stderr
     # The interrupted run is kept and marked, and no table counts it.
@@ -192,15 +199,8 @@ def test_an_interrupted_sweep_keeps_what_finished_and_resumes(embedded, tmp_path
 
 def test_sigterm_stops_a_sweep_as_sigint_does_and_closes_the_interrupted_recording(embedded, tmp_path):
     embedded_out, _ = embedded
-    out = tmp_path / "sweep"
-    shutil.copytree(embedded_out, out, symlinks=True)
-    shutil.rmtree(out / "s002_pd")
-    sweep = subprocess.Popen([sys.executable, "-m", "arm_bringup.cli", "sweep", *STUDY, "--out", str(out)],
-                             cwd=REPO, text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    _wait_until(lambda: _attempt_started(out, "s002_pd"), "s002_pd's nodes", sweep)
-    sweep.send_signal(signal.SIGTERM)
-    _, stderr = sweep.communicate(timeout=300)
-    assert sweep.returncode == 130, stderr
+    out, code, stderr = _interrupt_the_resumed_run(embedded_out, tmp_path, signal.SIGTERM)
+    assert code == 130, stderr
     assert "Traceback" not in stderr and "interrupted: stopping 1 running runs" in stderr
     assert f"kept 2 of 3 finished runs in {out}" in stderr and "resume with: arm sweep flex2-robustness" in stderr
     assert json.loads((out / "s002_pd" / "sweep_run.json").read_text())["status"] == "interrupted"
