@@ -8,8 +8,8 @@ script `ros2 run <package> <executable>` would start (`arm_common.system.node_fa
 
 The container ends as the processes of its nodes would: with the sim's end when it holds the sim (then its
 other nodes stop, as the launcher stops theirs), or with a recording that failed before it (a full disk:
-exit 5, as the launcher ends a run whose recorder's process fails), else with the recorder's end, else when the launcher stops
-it (SIGINT/SIGTERM). A recorder that shares its process does not wait for the run's publishers to leave (its
+exit 5, as the launcher ends a run whose recorder's process fails), else with the recorder's end, else
+when the launcher stops it (SIGINT/SIGTERM). A recorder that shares its process does not wait for the run's publishers to leave (its
 neighbours stay until it is done): it closes the bag once the sim has reported the end and the topics are
 quiet. A signal stops the container's other nodes, as it would stop their processes, and lets the recorder
 drain and close (exit 130 while the sim ran). A node that ended by itself (the sim) closes as its process would

@@ -33,7 +33,7 @@ import yaml
 
 from arm_bringup import layout as process_layout
 from arm_bringup.supervision import (SHUTDOWN, STOP_TIMEOUT_S, ProcessWatch, SimLog,
-                                     describe_exit, hang_message, process_state, stopped_processes)
+                                     describe_exit, hang_message, is_stopped, stopped_processes)
 from arm_common.errors import (EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_NODE_FAILED, EXIT_RECORDING,
                                 ArmError)
 from arm_common.system import NodeSpec
@@ -460,7 +460,7 @@ def _stop_in_order(procs: list[Proc], sim: Proc, rec: Proc, code: int, message: 
         for p in group:
             if p.popen.returncode is None:
                 if len(interrupted) < 2:
-                    state = " (process state T: SIGSTOP)" if process_state(p.popen.pid) in ("T", "t") else ""
+                    state = " (process state T: SIGSTOP)" if is_stopped(p.popen.pid) else ""
                     fault(p, f"{p.label} did not stop within {timeout_s:g} s of the stop signal{state}: killed")
                 p.signal(signal.SIGKILL)
                 p.popen.wait()

@@ -130,10 +130,15 @@ class ProcessWatch:
         self._fds.clear()
 
 
+def is_stopped(pid: int) -> bool:
+    """Whether the kernel reports the process stopped (SIGSTOP, or traced: state T or t)."""
+    return process_state(pid) in ("T", "t")
+
+
 def stopped_processes(procs) -> list[str]:
     """The processes the kernel reports stopped (SIGSTOP: state T), as a message names them."""
     return [f"{p.label} is stopped (process state T: SIGSTOP)" for p in procs
-            if p.popen.returncode is None and process_state(p.popen.pid) in ("T", "t")]
+            if p.popen.returncode is None and is_stopped(p.popen.pid)]
 
 
 def hang_message(sim_log: SimLog, now: float, started_at: float, start_timeout_s: float) -> str | None:

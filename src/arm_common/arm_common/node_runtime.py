@@ -51,7 +51,7 @@ class NodeStartError(RuntimeError):
     """A node cannot start: with the parameters it was given (exit code 2), or `exit_code` (the recorder's
     disk: 5)."""
 
-    def __init__(self, message: str, exit_code: int = 2):
+    def __init__(self, message: str, exit_code: int = EXIT_BAD_INPUT):
         super().__init__(message)
         self.exit_code = exit_code
 

@@ -24,9 +24,9 @@ import time
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.serialization import deserialize_message
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.qos import HistoryPolicy, QoSProfile
+from rclpy.serialization import deserialize_message
 
 from arm_common.errors import EXIT_RECORDING, describe_os_error
 from arm_common.node_runtime import RUN_QOS, RUN_QOS_DEPTH, LockstepNode, NodeStartError, declare_parameters, main_for
@@ -37,8 +37,8 @@ from arm_recording.parameters import RECORDER_PARAMETERS, RUN_TOPICS
 
 OFFERED_QOS = qos_profiles_yaml(reliability="reliable", durability="transient_local", history="keep_last",
                                 depth=RUN_QOS_DEPTH)
-# Keep every sample until it is written: a recorder that falls behind must slow the writers, not drop data.
 STATUS_TOPIC = "/diagnostics"   # the sim's final status there ends the run
+# Keep every sample until it is written: a recorder that falls behind must slow the writers, not drop data.
 RECORD_QOS = QoSProfile(reliability=RUN_QOS.reliability, durability=RUN_QOS.durability,
                         history=HistoryPolicy.KEEP_ALL)
 
@@ -71,7 +71,9 @@ class RecorderNode(LockstepNode):
             raise NodeStartError(f"recorder: cannot write the bag {c['bag']}: {describe_os_error(err)}",
                                  EXIT_RECORDING) from err
         self.readers = {}
-        for topic in self.topics + [STATUS_TOPIC] * (STATUS_TOPIC not in self.topics):
+        # /diagnostics is read even when it is not recorded: the run's end comes on it.
+        subscribed = self.topics if STATUS_TOPIC in self.topics else [*self.topics, STATUS_TOPIC]
+        for topic in subscribed:
             self.readers[topic] = self.create_subscription(
                 message_class(RUN_TOPICS[topic]), topic, self._writer_for(topic), RECORD_QOS, raw=True,
                 event_callbacks=SubscriptionEventCallbacks(message_lost=self._loss_counter(topic)))
