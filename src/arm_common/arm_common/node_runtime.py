@@ -215,23 +215,29 @@ class LockstepNode(Node):
     def close(self, ack_timeout_s: float = 3.0) -> None:
         """Before the process exits, let subscribers (the recorder above all) acknowledge what was sent, for
         `ack_timeout_s` in all: a stopped subscriber (SIGSTOP) never acknowledges, and a wait per publisher
-        would hold the end of the run for that long times the number of publishers. The publishers are
-        waited for side by side: one slow to be acknowledged (a reader answers at the writer's next
-        heartbeat) must not spend the time of the others, the final /diagnostics status above all."""
-        if not rclpy.ok():
-            return
-        deadline = time.monotonic() + ack_timeout_s
-        pending = list(self.publishers)
-        while pending:
-            try:
-                pending = [pub for pub in pending if not pub.wait_for_all_acked(Duration(seconds=0))]
-            except Exception:
-                if not rclpy.ok():   # a stop signal shut rclpy down meanwhile: stopping is what was asked
-                    return
-                raise
-            if not pending or time.monotonic() >= deadline:
+        would hold the end of the run for that long times the number of publishers (the final /diagnostics
+        status must not wait behind /clock's acknowledgements)."""
+        wait_for_acknowledgements(self.publishers, ack_timeout_s)
+
+
+def wait_for_acknowledgements(publishers: list, timeout_s: float) -> None:
+    """Wait until every subscriber of `publishers` has acknowledged what they sent, `timeout_s` in all, the
+    publishers side by side: one slow to be acknowledged (a reader answers at the writer's next heartbeat)
+    must not spend the time of the others."""
+    if not rclpy.ok():
+        return
+    deadline = time.monotonic() + timeout_s
+    pending = list(publishers)
+    while pending:
+        try:
+            pending = [pub for pub in pending if not pub.wait_for_all_acked(Duration(seconds=0))]
+        except Exception:
+            if not rclpy.ok():   # a stop signal shut rclpy down meanwhile: stopping is what was asked
                 return
-            time.sleep(ACK_POLL_S)
+            raise
+        if not pending or time.monotonic() >= deadline:
+            return
+        time.sleep(ACK_POLL_S)
 
 
 def spin_until_done(executor, node: LockstepNode, interrupted: Callable[[], bool] = lambda: False) -> None:

@@ -30,10 +30,10 @@ def _qos_profile(qos):
 
 
 def _message_class(type_name: str):
-    import importlib
-    package, kind, name = (type_name.split("/") + ["", "", ""])[:3]
+    """The installed class of a recorded type, None when it is not installed (or the name is not pkg/msg/Name)."""
+    from arm_recording.recorder_node import message_class
     try:
-        return getattr(importlib.import_module(f"{package}.{kind}"), name)
+        return message_class(type_name)
     except (ImportError, AttributeError, ValueError):
         return None
 
@@ -65,6 +65,8 @@ def play(path: Path, rate: float = 1.0, wait_for: tuple[str, ...] = (), out=sys.
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     import rclpy
     from rclpy.signals import SignalHandlerOptions
+
+    from arm_common.node_runtime import wait_for_acknowledgements
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)   # SIGINT stays Python's KeyboardInterrupt
     signal.signal(signal.SIGTERM, _interrupt)
     try:
@@ -85,8 +87,7 @@ def play(path: Path, rate: float = 1.0, wait_for: tuple[str, ...] = (), out=sys.
             if delay > 0:
                 time.sleep(delay)
             pubs[topic].publish(data)
-        for pub in pubs.values():
-            pub.wait_for_all_acked(rclpy.duration.Duration(seconds=ACK_TIMEOUT_S))
+        wait_for_acknowledgements(list(pubs.values()), ACK_TIMEOUT_S)
         print(f"played {len(messages)} messages: {(due[-1] if due else 0.0) * rate:.3f} s of the recording's time",
               file=out)
         node.destroy_node()
