@@ -116,7 +116,9 @@ def test_the_figures_file_carries_its_date_machine_and_load():
     result["bench"]["layouts"] = {"distributed": {"steps_per_s": 400.0, "runs": [400.0], "ceiling_steps_per_s": 800.0}}
     assert "| distributed | 400 | 400 | 800 | 0.50 |" in figures.markdown(result)
     assert "| 5 ms | 1.0 / 90.0 / 9.0 / 0.0 % |" in text and "Not measured in this run" in text
-    assert figures.finite({"a": [float("nan"), 1.0], "b": float("inf")}) == {"a": [None, 1.0], "b": None}
+    # figures.json is written through the project's strict-JSON copy
+    from arm_analysis.report_writer import null_non_finite
+    assert null_non_finite({"a": [float("nan"), 1.0], "b": float("inf")}) == {"a": [None, 1.0], "b": None}
 
 
 def test_the_study_summary_gives_velocity_errors_as_an_order_not_a_percentage():

@@ -56,11 +56,8 @@ class DisplayPublisher:
         # Every reference's stamp is read, the reference itself only at a shown step.
         try:
             stamp = cdr.stamp_of(raw)
-        except ValueError:
-            return   # the subscribers of the run count malformed references; the view only skips one
-        if stamp % self.ts_ns or not self.shows(stamp // self.ts_ns):
-            return
-        try:
+            if stamp % self.ts_ns or not self.shows(stamp // self.ts_ns):
+                return
             ref = self.read_reference(raw)
         except ValueError:
             return   # the subscribers of the run count malformed references; the view only skips one
