@@ -40,7 +40,7 @@ from pathlib import Path
 from arm_analysis.report_writer import null_non_finite
 from arm_analysis.study import SweepRun
 from arm_common import scenarios, system
-from arm_common.errors import EXIT_INTERRUPTED, EXIT_NODE_FAILED
+from arm_common.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_NODE_FAILED
 
 # Exit codes of `arm run` that end a run for good: done, and diverged (lockstep makes it deterministic).
 FINAL_EXIT_CODES = (0, 3)
@@ -585,8 +585,8 @@ def cmd_sweep(args) -> int:
                                progress=lambda line: print(line, file=sys.stderr, flush=True),
                                scheduler=args.scheduler, results=results)
     except (ValueError, FileNotFoundError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        print(f"arm sweep: error: {err}", file=sys.stderr)   # one line, as every arm command says it
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:   # before the runs, or while the summary was written (the runs had ended)
         if results is None:
             return EXIT_INTERRUPTED
