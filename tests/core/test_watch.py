@@ -26,3 +26,17 @@ def test_the_view_ends_on_the_sims_final_status_or_when_the_sim_has_left_the_gra
     lost.on_graph(["sim"])
     lost.on_graph(["recorder"])               # gone, its final status never heard
     assert lost.ended and "without a final status" in lost.render()
+
+
+
+def test_a_listener_that_fails_ends_arm_watch_with_its_error(monkeypatch):
+    """A dead listener must not look like a quiet run: arm watch would wait for an end it can never see."""
+    import pytest
+
+    from arm_bringup import watch
+
+    def broken(self):
+        raise RuntimeError("no context")
+    monkeypatch.setattr(watch.Watcher, "_run", broken)
+    with pytest.raises(RuntimeError, match="no context"):
+        watch.watch_domain(7)

@@ -25,7 +25,12 @@ def test_arm_watch_ends_when_the_run_it_watches_ends(tmp_path):
                               "duration=0.3", "--set", "compose=true", "--no-plots", "--out", str(tmp_path / "run")],
                              cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
         assert run.returncode == 0, run.stderr
-        watch.wait(timeout=120)   # a generous bound: it ends on the sim's final status, not on a clock
+        try:
+            watch.wait(timeout=120)   # a generous bound: it ends on the sim's final status, not on a clock
+        except subprocess.TimeoutExpired:
+            watch.kill()
+            raise AssertionError(f"arm watch did not end; it showed:\n{view.read_text()[-3000:]}\n"
+                                 f"the run said:\n{run.stderr[-3000:]}") from None
     text = view.read_text()
     assert watch.returncode == 0 and "Traceback" not in text
     assert text.strip().splitlines()[-1] == "the run ended"

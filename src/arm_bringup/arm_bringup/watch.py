@@ -92,7 +92,8 @@ class Watcher:
         self.clear = stream.isatty() if clear is None else clear
         self.state = LiveState()
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
+        self.error: BaseException | None = None   # what ended the listener, if it failed
+        self._thread = threading.Thread(target=self._listen, daemon=True)
 
     def start(self):
         self._thread.start()
@@ -103,6 +104,16 @@ class Watcher:
         self._thread.join(timeout=5)
         self.stream.write(("" if self.clear else "\n") + self.state.render() + "\n")
         self.stream.flush()
+
+    @property
+    def listening(self) -> bool:
+        return self._thread.is_alive()
+
+    def _listen(self):
+        try:
+            self._run()
+        except BaseException as err:   # handed to the caller's thread: a dead listener must not look idle
+            self.error = err
 
     def _run(self):
         import rclpy
@@ -153,10 +164,12 @@ def watch_domain(domain: int) -> int:
     """`arm watch --domain N`: until the run it watches ends (the sim's final status), or Ctrl-C."""
     w = Watcher(domain).start()
     try:
-        while not w.state.ended:
+        while not w.state.ended and w.listening:
             time.sleep(0.2)
     except KeyboardInterrupt:
         pass
     w.stop()
+    if w.error is not None:
+        raise w.error
     print("the run ended" if w.state.ended else "stopped (the run goes on)", file=sys.stderr)
     return 0
