@@ -26,7 +26,7 @@ def record(seconds: float, workdir: Path) -> dict:
     from arm_recording.bag_reader import read_bag
     from arm_bringup.launcher import DomainLease, find_executable, node_environment, write_params_file
     from arm_common import messages
-    from arm_common.node_runtime import RUN_QOS
+    from arm_common.node_runtime import RUN_QOS, STATUS_QOS
     from sensor_msgs.msg import JointState
 
     lease = DomainLease()
@@ -40,7 +40,7 @@ def record(seconds: float, workdir: Path) -> dict:
     rclpy.init(context=ctx, domain_id=lease.domain)
     node = rclpy.create_node("bench_publisher", context=ctx)
     pubs = [node.create_publisher(JointState, t, RUN_QOS) for t in TOPICS]
-    diag = node.create_publisher(DiagnosticArray, "/diagnostics", RUN_QOS)
+    diag = node.create_publisher(DiagnosticArray, "/diagnostics", STATUS_QOS)
     deadline = time.monotonic() + 60
     while not all(p.get_subscription_count() >= 1 for p in pubs) or diag.get_subscription_count() < 1:
         assert time.monotonic() < deadline, "the recorder never subscribed"

@@ -1,4 +1,7 @@
 """The simulator's start handshake, retransmission back-off and timeouts (arm_sim.supervisor), without ROS."""
+from collections import Counter
+
+from arm_common.readiness import Announcement
 from arm_sim import supervisor as sv
 from arm_sim.supervisor import CLOSE, NEVER_READY, NO_ANSWER, RETRANSMIT, START, Supervisor
 
@@ -17,13 +20,31 @@ def started(now=0.0):
 
 def test_the_loop_is_ready_once_every_node_announced_and_both_endpoints_matched():
     s = make()
-    s.announced.add("lqr_pid")
+    s.announced["lqr_pid"] = Announcement()
     assert not s.loop_ready(command_publishers=1, state_subscribers=1)     # the recorder has not announced
-    s.announced.add("recorder")
+    s.announced["recorder"] = Announcement()
     assert not s.loop_ready(command_publishers=0, state_subscribers=1)
     assert not s.loop_ready(command_publishers=1, state_subscribers=0)
     assert s.loop_ready(command_publishers=1, state_subscribers=1)
     assert make(wait_for=()).loop_ready(0, 0)                                # nothing to wait for
+
+
+def test_the_loop_waits_for_every_writer_to_match_its_declared_readers_and_says_which_never_did():
+    s = make()
+    s.announced["lqr_pid"] = Announcement({"/arm/current/feedback"}, Counter({"/joint_states": 1}),
+                                          {"/arm/current/feedback": 1}, {"/joint_states": 1})
+    s.announced["recorder"] = Announcement(set(), Counter({"/joint_states": 1, "/arm/current/feedback": 1}), {},
+                                           {"/joint_states": 1, "/arm/current/feedback": 1})
+    sim = Announcement({"/joint_states"}, Counter({"/arm/current/feedback": 1}), {"/joint_states": 2},
+                       {"/arm/current/feedback": 1})
+    # lqr_pid's writer has matched the sim's reader but not yet the recorder's.
+    assert not s.loop_ready(1, 1, ("sim", sim))
+    assert s.poll(60.01, lambda: s.loop_ready(1, 1, ("sim", sim))) == NEVER_READY
+    code, message = s.ending(NEVER_READY, 0.0, graph_nodes=["sim", "lqr_pid", "recorder"])
+    assert code == sv.EXIT_NO_ANSWER
+    assert message == "endpoints never matched: lqr_pid /arm/current/feedback (1 of 2 readers)"
+    s.announced["lqr_pid"].matched["/arm/current/feedback"] = 2    # its next announcement
+    assert s.loop_ready(1, 1, ("sim", sim))
 
 
 def test_step_0_goes_a_settle_after_the_loop_was_first_ready_and_readiness_is_asked_only_until_then():
@@ -42,7 +63,7 @@ def test_step_0_goes_a_settle_after_the_loop_was_first_ready_and_readiness_is_as
 
 def test_a_loop_never_ready_ends_the_run_after_the_start_timeout_and_names_who_is_missing():
     s = make()
-    s.announced.add("lqr_pid")
+    s.announced["lqr_pid"] = Announcement()
     assert s.poll(60.0, lambda: False) is None
     assert s.poll(60.01, lambda: False) == NEVER_READY
     code, message = s.ending(NEVER_READY, 0.0, graph_nodes=["sim", "lqr_pid"])
@@ -118,4 +139,4 @@ def test_from_config_reads_the_sim_parameters():
     from arm_sim.parameters import SIM_COMMON_PARAMETERS
     c = validate(SIM_COMMON_PARAMETERS, {"wait_for_nodes": "a,,b", "retransmit_s": 0.25})
     s = Supervisor.from_config(c, now=1.0, command_topic="/arm/motor_command")
-    assert s.wait_for == ("a", "b") and s.retransmit_s == 0.25 and s.settle_s == 0.5
+    assert s.wait_for == ("a", "b") and s.retransmit_s == 0.25 and s.settle_s == 0.0

@@ -24,8 +24,7 @@ class Injector:
         self.pubs = {t: self.node.create_publisher(JointState, t, RUN_QOS) for t in topics}
         self.clock_ns = None
         self.on_clock = None          # on_clock(t_ns) runs in the spin thread after every /clock
-        # The run's /clock is transient-local: a late subscriber would first get up to 1000 old stamps and
-        # mistake them for the present. Volatile, depth 1: only the clock as it is now.
+        # Depth 1: only the clock as it is now, never a backlog of old stamps mistaken for the present.
         now_only = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
                               history=HistoryPolicy.KEEP_LAST, depth=1)
         self.node.create_subscription(Clock, "/clock", self._clock, now_only)

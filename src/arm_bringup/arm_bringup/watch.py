@@ -117,7 +117,7 @@ class Watcher:
 
     def _run(self):
         import rclpy
-        import rclpy.experimental
+        import rclpy.executors
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
@@ -142,7 +142,8 @@ class Watcher:
         node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: [
             s.on_diagnostic(st.name, st.message, {v.key: v.value for v in st.values}) for st in m.status],
             status_qos)
-        executor = rclpy.experimental.EventsExecutor(context=context)
+        # A viewer needs no speed: the stable executor, not the experimental EventsExecutor of the nodes.
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
         last = 0.0
         try:

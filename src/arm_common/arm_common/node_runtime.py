@@ -29,17 +29,32 @@ from arm_common import cdr, run_description
 from arm_common.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED
 from arm_common.lockstep import StepResponder
 from arm_common.parameters import Counters, Param, ParameterError, check_change, validate
-from arm_common.readiness import PUBLISHES_KEY, READY_TOPIC, parse_publishes, publishes_value
+from arm_common.readiness import (MATCHED_KEY, MATCHED_WRITERS_KEY, PUBLISHES_KEY, READY_TOPIC, SUBSCRIBES_KEY,
+                                  Announcement, matched_value, parse_announcement, publishes_value,
+                                  subscribes_value)
 
-# Every data topic of a run: reliable, so lockstep never loses a step; transient-local with a deep history,
-# so a recorder or controller that matches a publisher a moment late still receives the first messages.
+# The per-step topics of a run: reliable, so lockstep never loses a step, with a deep history for a reader
+# that falls behind; volatile, so a late `ros2 topic echo` gets the live stream at once and not a history
+# replayed under it. Step 0 waits until every writer has matched the run's readers (arm_common.readiness).
 RUN_QOS_DEPTH = 1000
-RUN_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+RUN_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
                      history=HistoryPolicy.KEEP_LAST, depth=RUN_QOS_DEPTH)
 ACK_POLL_S = 0.005   # how often a closing node looks whether its subscribers have acknowledged
-# The run's description: few messages, kept for any reader that joins late (like /robot_description).
-DESCRIPTION_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                             history=HistoryPolicy.KEEP_LAST, depth=run_description.DEPTH)
+# What describes the run (its description, the controller's design, the announcements on /arm/ready): few
+# messages, kept for any reader that joins late, like /robot_description.
+LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                         history=HistoryPolicy.KEEP_LAST, depth=run_description.DEPTH)
+DESCRIPTION_QOS = LATCHED_QOS
+# /diagnostics: the latest statuses for a late reader (`arm watch` learns the run's end from the final one).
+STATUS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                        history=HistoryPolicy.KEEP_LAST, depth=10)
+LATCHED_TOPICS = {run_description.TOPIC: LATCHED_QOS, "/arm/controller_design": LATCHED_QOS,
+                  "/diagnostics": STATUS_QOS}
+
+
+def qos_for(topic: str) -> QoSProfile:
+    """The QoS a run's writer of `topic` offers (and its readers ask)."""
+    return LATCHED_TOPICS.get(topic, RUN_QOS)
 SPIN_TIMEOUT_S = 0.05
 
 _TYPE_OF = {"float": Parameter.Type.DOUBLE, "int": Parameter.Type.INTEGER, "bool": Parameter.Type.BOOL,
@@ -99,6 +114,30 @@ class LockstepNode(Node):
         self.exit_code = 0
         self.malformed = Counters()   # per topic: received bytes that are not the topic's CDR
         self.pending_parameters: dict = {}   # live changes accepted, to take effect at the next step
+        self._ready_pub = None        # /arm/ready, once the node has announced itself
+        self._announced_matches = None
+
+    def create_publisher(self, *args, **kwargs):
+        """Every writer reports its matches: the node announces its counts again when one changes."""
+        from rclpy.event_handler import PublisherEventCallbacks
+        kwargs["event_callbacks"] = self._on_matched(kwargs.get("event_callbacks") or PublisherEventCallbacks())
+        return super().create_publisher(*args, **kwargs)
+
+    def create_subscription(self, *args, **kwargs):
+        from rclpy.event_handler import SubscriptionEventCallbacks
+        kwargs["event_callbacks"] = self._on_matched(kwargs.get("event_callbacks") or SubscriptionEventCallbacks())
+        return super().create_subscription(*args, **kwargs)
+
+    def _on_matched(self, callbacks):
+        """`callbacks` with a matched event that announces the node's counts again (a caller's own kept)."""
+        own = callbacks.matched
+
+        def on_matched(info):
+            if own is not None:
+                own(info)
+            self._announce_matches()
+        callbacks.matched = on_matched
+        return callbacks
 
     # -- the node's description and its live parameters (arm_common.run_description) -------------------
     def describe(self, schema: tuple[Param, ...], values: dict) -> None:
@@ -144,21 +183,45 @@ class LockstepNode(Node):
         self.announce_ready()
 
     def announce_ready(self) -> None:
-        """Tell the run (on /arm/ready, transient-local) that this node is up and which topics it publishes."""
-        from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-        pub = self.create_publisher(DiagnosticStatus, READY_TOPIC, RUN_QOS)
-        topics = publishes_value(p.topic_name for p in self.publishers)
-        pub.publish(DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_name(), message="ready",
-                                     values=[KeyValue(key=PUBLISHES_KEY, value=topics)]))
-
-    def subscribe_ready(self, callback: Callable[[str, set[str]], None]):
-        """Every node's announcement: callback(node name, the topics it publishes)."""
+        """Tell the run (on /arm/ready, transient-local) that this node is up: the topics it publishes and
+        reads, and how many readers its writers have matched; again whenever that count changes."""
         from diagnostic_msgs.msg import DiagnosticStatus
+        if self._ready_pub is None:   # not through create_publisher: its own matches are not announced
+            self._ready_pub = super().create_publisher(DiagnosticStatus, READY_TOPIC, LATCHED_QOS)
+        self._announce_matches(force=True)
 
-        def on_ready(msg):
-            value = next((v.value for v in msg.values if v.key == PUBLISHES_KEY), "")
-            callback(msg.name, parse_publishes(value))
-        return self.create_subscription(DiagnosticStatus, READY_TOPIC, on_ready, RUN_QOS)
+    def announcement_values(self) -> dict[str, str]:
+        """The announcement's key-values now: topics, and the matches of every writer and reader."""
+        readers: dict[str, int] = {}
+        for pub in self.publishers:
+            readers[pub.topic_name] = readers.get(pub.topic_name, 0) + pub.get_subscription_count()
+        writers: dict[str, int] = {}
+        for sub in self.subscriptions:
+            writers[sub.topic_name] = writers.get(sub.topic_name, 0) + sub.get_publisher_count()
+        return {PUBLISHES_KEY: publishes_value(p.topic_name for p in self.publishers),
+                SUBSCRIBES_KEY: subscribes_value(s.topic_name for s in self.subscriptions),
+                MATCHED_KEY: matched_value(readers), MATCHED_WRITERS_KEY: matched_value(writers)}
+
+    def _announce_matches(self, force: bool = False) -> None:
+        if self._ready_pub is None:   # not announced yet: the first announcement carries the counts
+            return
+        values = self.announcement_values()
+        if values == self._announced_matches and not force:
+            return
+        from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+        self._announced_matches = values
+        self._ready_pub.publish(DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_name(), message="ready",
+                                                 values=[KeyValue(key=k, value=v) for k, v in values.items()]))
+
+    def own_announcement(self) -> Announcement:
+        """What this node announces, as the others read it."""
+        return parse_announcement(self.announcement_values())
+
+    def subscribe_ready(self, callback: Callable[[str, Announcement], None]):
+        """Every node's announcement: callback(node name, its arm_common.readiness.Announcement)."""
+        from diagnostic_msgs.msg import DiagnosticStatus
+        return self.create_subscription(DiagnosticStatus, READY_TOPIC, lambda msg: callback(
+            msg.name, parse_announcement({v.key: v.value for v in msg.values})), LATCHED_QOS)
 
     def exit_code_when_stopped(self) -> int:
         """The exit code when SIGINT/SIGTERM stopped the node (as `ros2 launch` and `arm run` stop the others

@@ -13,7 +13,7 @@ from std_msgs.msg import String
 
 from arm_common import messages
 from arm_common.lockstep import StepResponder
-from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
+from arm_common.node_runtime import LATCHED_QOS, RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
 from arm_flex1.controller import FLEX1_CONTROLLER_PARAMETERS, controller_from_config
 from arm_flex1.model import JOINT_NAMES, MOTOR_NAMES
 
@@ -27,7 +27,7 @@ class Flex1ControllerNode(LockstepNode):
         except ValueError as err:
             raise NodeStartError(f"flex1_controller: parameters 'Q' = {c['Q']}, 'R' = {c['R']}: {err}") from err
         self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
-        self.design_pub = self.create_publisher(String, "/arm/controller_design", RUN_QOS)
+        self.design_pub = self.create_publisher(String, "/arm/controller_design", LATCHED_QOS)
         self.design_pub.publish(String(data=json.dumps(design)))
         self.get_logger().info(f"LQR about q1* = {c['setpoint']:g} rad: K = {self.law.K.round(4).tolist()}, "
                                f"i* = {self.law.i_star:.4g} A")

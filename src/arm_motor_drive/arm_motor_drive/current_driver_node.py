@@ -15,7 +15,7 @@ from arm_common import cdr, commands, messages
 from arm_common.diagnostics import ERROR, OK, WARN, diagnostic_array
 from arm_common.lockstep import StampJoin
 from arm_common.motor_law import MotorLaw
-from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
+from arm_common.node_runtime import RUN_QOS, STATUS_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
 from arm_motor_drive.driver import motor_names
 from arm_motor_drive.parameters import DRIVER_PARAMETERS
 from arm_motor_drive.step import INPUT_TOPICS, DriverStep, drive_names
@@ -34,7 +34,7 @@ class CurrentDriverNode(LockstepNode):
             raise NodeStartError(f"current_driver: {err}") from err
         self.join = StampJoin(("state", "feedback", "feedforward") if c["use_feedforward"] else ("state", "feedback"))
         self.pub = self.create_publisher(JointState, commands.command_topic(c["command"]), RUN_QOS)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RUN_QOS)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATUS_QOS)
         self.drive_pub = None if self.driver.drive is None else self.create_publisher(JointState, "/arm/drive", RUN_QOS)
         self.drive_names = drive_names(self.motors)
         for name in (n for n in self.join.required if n != "state"):

@@ -29,18 +29,27 @@ from rclpy.qos import HistoryPolicy, QoSProfile
 from rclpy.serialization import deserialize_message
 
 from arm_common.errors import EXIT_RECORDING, describe_os_error
-from arm_common.node_runtime import RUN_QOS, RUN_QOS_DEPTH, LockstepNode, NodeStartError, declare_parameters, main_for
-from arm_common.readiness import unmatched
+from arm_common.node_runtime import LockstepNode, NodeStartError, declare_parameters, main_for, qos_for
+from arm_common.readiness import Announcement, unmatched
 from arm_recording.bag_writer import LOST_RECORD, BagWriter, qos_profiles_yaml
 from arm_recording.end_of_run import EndOfRun
 from arm_recording.parameters import RECORDER_PARAMETERS, RUN_TOPICS
 
-OFFERED_QOS = qos_profiles_yaml(reliability="reliable", durability="transient_local", history="keep_last",
-                                depth=RUN_QOS_DEPTH)
 STATUS_TOPIC = "/diagnostics"   # the sim's final status there ends the run
-# Keep every sample until it is written: a recorder that falls behind must slow the writers, not drop data.
-RECORD_QOS = QoSProfile(reliability=RUN_QOS.reliability, durability=RUN_QOS.durability,
-                        history=HistoryPolicy.KEEP_ALL)
+
+
+def offered_qos(topic: str) -> str:
+    """`offered_qos_profiles` of a recorded topic: what the run's writers of it offer."""
+    q = qos_for(topic)
+    return qos_profiles_yaml(reliability=q.reliability.name.lower(), durability=q.durability.name.lower(),
+                             history=q.history.name.lower(), depth=q.depth)
+
+
+def record_qos(topic: str) -> QoSProfile:
+    """The writers' reliability and durability; every sample kept until it is written: a recorder that
+    falls behind must slow the writers, not drop data."""
+    q = qos_for(topic)
+    return QoSProfile(reliability=q.reliability, durability=q.durability, history=HistoryPolicy.KEEP_ALL)
 
 
 def message_class(type_name: str):
@@ -66,7 +75,7 @@ class RecorderNode(LockstepNode):
             if info:
                 self.writer.add_metadata("arm_run", {k: json.dumps(v) for k, v in info.items()})
             for topic in self.topics:
-                self.writer.add_topic(topic, RUN_TOPICS[topic], OFFERED_QOS)
+                self.writer.add_topic(topic, RUN_TOPICS[topic], offered_qos(topic))
         except OSError as err:
             raise NodeStartError(f"recorder: cannot write the bag {c['bag']}: {describe_os_error(err)}",
                                  EXIT_RECORDING) from err
@@ -75,9 +84,9 @@ class RecorderNode(LockstepNode):
         subscribed = self.topics if STATUS_TOPIC in self.topics else [*self.topics, STATUS_TOPIC]
         for topic in subscribed:
             self.readers[topic] = self.create_subscription(
-                message_class(RUN_TOPICS[topic]), topic, self._writer_for(topic), RECORD_QOS, raw=True,
+                message_class(RUN_TOPICS[topic]), topic, self._writer_for(topic), record_qos(topic), raw=True,
                 event_callbacks=SubscriptionEventCallbacks(message_lost=self._loss_counter(topic)))
-        self.announced: dict[str, set[str]] = {}
+        self.announced: dict[str, Announcement] = {}
         self.subscribe_ready(self.on_announced)
         self.ready_pending: float | None = None   # since when it waits to announce itself
         # Composed in one process with the publishers: they stay until the recorder is done.
@@ -106,7 +115,7 @@ class RecorderNode(LockstepNode):
 
     def _loss_counter(self, topic):
         def on_lost(status) -> None:
-            # The run's writers keep the last RUN_QOS_DEPTH samples: a reader stalled longer (the recorder
+            # The run's writers keep the last RUN_QOS_DEPTH samples (node_runtime): a reader stalled longer (the recorder
             # stopped, or starved of CPU) loses the older ones, and DDS says so here.
             self.lost[topic] = int(status.total_count)
             self.get_logger().error(f"lost {status.total_count} {topic} messages: the recording has a gap",
@@ -142,8 +151,8 @@ class RecorderNode(LockstepNode):
     def on_built(self) -> None:
         self.ready_pending = time.monotonic()
 
-    def on_announced(self, name: str, topics: set[str]) -> None:
-        self.announced[name] = topics
+    def on_announced(self, name: str, announcement: Announcement) -> None:
+        self.announced[name] = announcement
 
     def announce_when_matched(self) -> None:
         matched = {t: r.get_publisher_count() for t, r in self.readers.items()}

@@ -15,8 +15,8 @@ SIM_COMMON_PARAMETERS = (
     Param("wait_for_nodes", "str", "", "comma-separated node names that must announce themselves ready on "
           "/arm/ready before step 0"),
     Param("start_timeout_s", "float", 60.0, "longest wait for those nodes", "s", min=0.1, max=3600.0),
-    Param("start_settle_s", "float", 0.5, "once they are ready, wait this long before step 0 so that the writers "
-          "have matched the readers that matched them (a late-joining reader can miss samples: Fast-DDS#3822)",
+    Param("start_settle_s", "float", 0.0, "once they are ready, and every writer and reader of theirs and of the "
+          "sim has matched what they declare (both sides of DDS matching), wait this long more before step 0",
           "s", min=0.0, max=60.0),
     Param("retransmit_s", "float", 0.5, "re-send the current state when no command came for this long",
           "s", min=0.01, max=60.0),

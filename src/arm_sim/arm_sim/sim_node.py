@@ -13,7 +13,7 @@ from sensor_msgs.msg import JointState
 
 from arm_common import cdr, commands, messages, system
 from arm_common.diagnostics import ERROR, OK, diagnostic_array
-from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
+from arm_common.node_runtime import RUN_QOS, STATUS_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
 from arm_sim import supervisor as sv
 from arm_sim.display_publisher import DisplayPublisher
 from arm_sim.parameters import sim_schema
@@ -38,11 +38,11 @@ class SimNode(LockstepNode):
                                  "a JSON object (the scenario's settings)")
         self.clock_pub = self.create_publisher(Clock, "/clock", RUN_QOS)
         self.state_pub = self.create_publisher(JointState, "/joint_states", RUN_QOS)
-        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", RUN_QOS)
+        self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATUS_QOS)
         self.display = DisplayPublisher.for_sim(self, chosen_system, c, self.loop.plant)   # None: no 3D view
         self.supervisor = sv.Supervisor.from_config(c, time.monotonic(), commands.command_topic(c["command"]))
         self.subscribe_joint_states(self.supervisor.command_topic, self.on_command)
-        self.subscribe_ready(lambda name, _topics: self.supervisor.announced.add(name))
+        self.subscribe_ready(self.supervisor.announced.__setitem__)
         self.create_timer(0.02, self.on_poll)
         self.rt = RealtimeLoop(c["Ts"], len(self.loop.plant.motor_names)) if c["clock"] == "realtime" else None
         self.timing_pub = None if self.rt is None else self.create_publisher(JointState, "/arm/loop_timing", RUN_QOS)
@@ -63,7 +63,8 @@ class SimNode(LockstepNode):
         if self.supervisor.progress_due(now):
             print(f"progress {self.loop.k}/{self.loop.n_steps}", flush=True)
         action = self.supervisor.poll(now, lambda: self.supervisor.loop_ready(
-            self.count_publishers(self.supervisor.command_topic), self.state_pub.get_subscription_count()))
+            self.count_publishers(self.supervisor.command_topic), self.state_pub.get_subscription_count(),
+            (self.get_name(), self.own_announcement())))
         self.loop.counts["retransmits"] += action == sv.RETRANSMIT
         if action == sv.START:   # the launcher reads this line: start-up is over, stepping begins
             print(f"progress 0/{self.loop.n_steps}", flush=True)

@@ -1,9 +1,9 @@
 """The simulator's supervision of a run, without ROS: when step 0 may go, when to re-send, when to give up.
 
-Start: step 0 waits until every node of `wait_for` has announced itself (arm_common.readiness), the command
-topic has a publisher and /joint_states a subscriber, and then `settle_s` more, for the writer side of those
-matches (a late-joining reader can miss samples: Fast-DDS#3822). If that never holds within
-`start_timeout_s`, the run ends. Once running, a step without a command is re-sent after `retransmit_s`,
+Start: step 0 waits until every node of `wait_for` has announced itself (arm_common.readiness), every writer
+and reader of those nodes and of the sim has matched what they declare, the command topic has a publisher and
+/joint_states a subscriber, and then `settle_s` more. If that never holds within `start_timeout_s`, the run
+ends. Once running, a step without a command is re-sent after `retransmit_s`,
 again after 2·`retransmit_s`, 3·... (downstream nodes answer a re-sent state from their cache), and the run
 ends after `answer_timeout_s`. In real time neither applies once the wall clock ticks: the run ends a moment
 after the last tick (`close_after`). Every decision is a function of the monotonic time and what the node
@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 
 from arm_common.errors import EXIT_NODE_FAILED
+from arm_common.readiness import Announcement, unmatched_endpoints
 
 START, RETRANSMIT, NEVER_READY, NO_ANSWER, CLOSE = "start", "retransmit", "never_ready", "no_answer", "close"
 EXIT_NO_ANSWER = EXIT_NODE_FAILED   # the run ends for a node that does not answer
@@ -27,7 +28,8 @@ class Supervisor:
                  progress_every_s: float = PROGRESS_EVERY_S):
         self.wait_for, self.command_topic = tuple(wait_for), command_topic
         self.progress_every_s = progress_every_s
-        self.announced: set[str] = set()       # the nodes that announced themselves (arm_common.readiness)
+        self.announced: dict[str, Announcement] = {}   # every node's latest announcement (arm_common.readiness)
+        self.endpoints_waiting: dict = {}      # what the last readiness check found unmatched
         self.settle_s, self.start_timeout_s = settle_s, start_timeout_s
         self.retransmit_s, self.answer_timeout_s = retransmit_s, answer_timeout_s
         self.created_at = self.last_report = now
@@ -49,12 +51,18 @@ class Supervisor:
     def started(self) -> bool:
         return self.started_at is not None
 
-    def loop_ready(self, command_publishers: int, state_subscribers: int) -> bool:
-        """Every awaited node announced, a publisher of the command and a subscriber of the state matched
-        (nothing awaited: ready at once)."""
+    def loop_ready(self, command_publishers: int, state_subscribers: int,
+                   own: tuple[str, Announcement] | None = None) -> bool:
+        """Every awaited node announced, every writer and reader of theirs and of the sim (`own`: its name and
+        what it would announce) matched what the nodes declare, a publisher of the command and a subscriber of the
+        state matched (nothing awaited: ready at once)."""
         if not self.wait_for:
             return True
-        return all(n in self.announced for n in self.wait_for) and command_publishers >= 1 and state_subscribers >= 1
+        if not all(n in self.announced for n in self.wait_for) or command_publishers < 1 or state_subscribers < 1:
+            return False
+        announced = dict(self.announced) if own is None else {**self.announced, own[0]: own[1]}
+        self.endpoints_waiting = unmatched_endpoints(announced, [*self.wait_for, *(() if own is None else (own[0],))])
+        return not self.endpoints_waiting
 
     def poll(self, now: float, ready: Callable[[], bool]) -> str | None:
         """What to do now: START (publish step 0), RETRANSMIT (the current state again), NEVER_READY,
@@ -108,15 +116,19 @@ class Supervisor:
         """The run's end (exit code, message) for NEVER_READY, NO_ANSWER or CLOSE, stuck at simulated time `t`;
         `graph_nodes`: the node names in the ROS graph now (who left it)."""
         if action == NEVER_READY:
-            return never_ready(self.wait_for, self.announced, graph_nodes)
+            return never_ready(self.wait_for, set(self.announced), graph_nodes, self.endpoints_waiting)
         if action == NO_ANSWER:
             return no_answer(self.command_topic, t, self.answer_timeout_s, self.wait_for, graph_nodes)
         return 0, "run complete (realtime)"
 
 
 # -- how a run ends: (exit code, message) ----------------------------------------------------------------
-def never_ready(wait_for: Iterable[str], announced: set[str], graph_nodes: Iterable[str]) -> tuple[int, str]:
+def never_ready(wait_for: Iterable[str], announced: set[str], graph_nodes: Iterable[str],
+                endpoints_waiting: dict | None = None) -> tuple[int, str]:
     missing = set(wait_for) - set(announced)
+    if not missing and endpoints_waiting:
+        unmatched = ", ".join(f"{where} ({what})" for where, what in endpoints_waiting.items())
+        return EXIT_NO_ANSWER, f"endpoints never matched: {unmatched}"
     absent = sorted(missing - set(graph_nodes))
     return EXIT_NO_ANSWER, (f"nodes never ready: {', '.join(sorted(missing))} (not in the graph: "
                             f"{', '.join(absent) or 'none'})")

@@ -25,7 +25,7 @@ sim:
       "published", "gains": "published", "m2": 1.0, "reference": "point", "substeps":
       10, "variant": "published"}'
     scenario: flex2-point
-    start_settle_s: 0.5
+    start_settle_s: 0.0
     start_timeout_s: 60.0
     substeps: 10
     system: flex2

@@ -12,7 +12,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from arm_common import messages
-from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
+from arm_common.node_runtime import LATCHED_QOS, RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
 from arm_control.flex2.lqr_pid import DESIGN_WEIGHTS, law_from_config
 from arm_control.flex2.parameters import LQR_PID_PARAMETERS
 from arm_models.flex2.model import JOINT_NAMES, MOTOR_NAMES
@@ -29,7 +29,7 @@ class LqrPidNode(LockstepNode):
                                  "(the published K_i belongs to the published K)") from err
         self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
         # The design travels with the run: latched, so the recorder stores it whenever it joins.
-        self.design_pub = self.create_publisher(String, "/arm/controller_design", RUN_QOS)
+        self.design_pub = self.create_publisher(String, "/arm/controller_design", LATCHED_QOS)
         self.design_pub.publish(String(data=json.dumps(design)))
         self.get_logger().info(f"gains={c['gains']} K[0,0]={self.law.K[0, 0]:.6g} integral={c['integral']}")
         self.answer_state_and_reference(self.respond, self.pub.publish)

@@ -14,7 +14,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from arm_common import messages
-from arm_common.node_runtime import RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
+from arm_common.node_runtime import LATCHED_QOS, RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
 from arm_common.parameters import ParameterError
 from arm_control.rpp.controller import controller_from_config
 from arm_control.rpp.parameters import RPP_CONTROLLER_PARAMETERS
@@ -32,7 +32,7 @@ class RppControllerNode(LockstepNode):
             raise NodeStartError(f"rpp_controller: {err}") from err
         self.entries = measured_entries(self.controller.plant)
         self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
-        self.design_pub = self.create_publisher(String, "/arm/controller_design", RUN_QOS)
+        self.design_pub = self.create_publisher(String, "/arm/controller_design", LATCHED_QOS)
         design = {**self.controller.design(), "command": "zoh", "Ts": c["Ts"]}
         self.design_pub.publish(String(data=json.dumps(design)))
         self.get_logger().info(f"controller={c['controller']} model={c['model']}")
