@@ -136,6 +136,8 @@ def run_roles(roles: list[str], variant: str, seconds: float) -> int:
     qos = RUN_QOS if VARIANTS[variant][1] == "reliable" else QoSProfile(
         reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE,
         history=HistoryPolicy.KEEP_LAST, depth=100)
+    from arm_common import dds_profile
+    dds_profile.use_fast_announcements()   # as every process of the stack
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     encode = payloads()
     executor = rclpy.experimental.EventsExecutor()

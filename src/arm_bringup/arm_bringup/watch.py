@@ -125,6 +125,8 @@ class Watcher:
 
         def stamp_ns(m):
             return m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+        from arm_common import dds_profile
+        dds_profile.use_fast_announcements()   # the run's nodes, started after this view, hear of it at once
         context = rclpy.context.Context()
         rclpy.init(context=context, domain_id=self.domain)
         node = rclpy.create_node("arm_watch", context=context)

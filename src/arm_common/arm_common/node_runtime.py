@@ -25,7 +25,7 @@ from rclpy.parameter import Parameter
 from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from arm_common import cdr, run_description
+from arm_common import cdr, dds_profile, run_description
 from arm_common.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED
 from arm_common.lockstep import StepResponder
 from arm_common.parameters import Counters, Param, ParameterError, check_change, validate
@@ -40,6 +40,7 @@ RUN_QOS_DEPTH = 1000
 RUN_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
                      history=HistoryPolicy.KEEP_LAST, depth=RUN_QOS_DEPTH)
 ACK_POLL_S = 0.005   # how often a closing node looks whether its subscribers have acknowledged
+MATCH_POLL_S = 0.1   # how often an announced node looks whether its endpoints' matches changed
 # What describes the run (its description, the controller's design, the announcements on /arm/ready): few
 # messages, kept for any reader that joins late, like /robot_description.
 LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -117,28 +118,6 @@ class LockstepNode(Node):
         self._ready_pub = None        # /arm/ready, once the node has announced itself
         self._announced_matches = None
 
-    def create_publisher(self, *args, **kwargs):
-        """Every writer reports its matches: the node announces its counts again when one changes."""
-        from rclpy.event_handler import PublisherEventCallbacks
-        kwargs["event_callbacks"] = self._on_matched(kwargs.get("event_callbacks") or PublisherEventCallbacks())
-        return super().create_publisher(*args, **kwargs)
-
-    def create_subscription(self, *args, **kwargs):
-        from rclpy.event_handler import SubscriptionEventCallbacks
-        kwargs["event_callbacks"] = self._on_matched(kwargs.get("event_callbacks") or SubscriptionEventCallbacks())
-        return super().create_subscription(*args, **kwargs)
-
-    def _on_matched(self, callbacks):
-        """`callbacks` with a matched event that announces the node's counts again (a caller's own kept)."""
-        own = callbacks.matched
-
-        def on_matched(info):
-            if own is not None:
-                own(info)
-            self._announce_matches()
-        callbacks.matched = on_matched
-        return callbacks
-
     # -- the node's description and its live parameters (arm_common.run_description) -------------------
     def describe(self, schema: tuple[Param, ...], values: dict) -> None:
         """Publish the node's resolved parameters on /arm/run_description and accept changes to the live ones."""
@@ -184,10 +163,13 @@ class LockstepNode(Node):
 
     def announce_ready(self) -> None:
         """Tell the run (on /arm/ready, transient-local) that this node is up: the topics it publishes and
-        reads, and how many readers its writers have matched; again whenever that count changes."""
+        reads, and what each of its writers and readers has matched; again whenever a count changes."""
         from diagnostic_msgs.msg import DiagnosticStatus
-        if self._ready_pub is None:   # not through create_publisher: its own matches are not announced
-            self._ready_pub = super().create_publisher(DiagnosticStatus, READY_TOPIC, LATCHED_QOS)
+        if self._ready_pub is None:
+            self._ready_pub = self.create_publisher(DiagnosticStatus, READY_TOPIC, LATCHED_QOS)
+            # Polled, not on matched events: with a matched-event handler on every endpoint, runs under load
+            # crashed (SIGSEGV) or hung at shutdown (cause not isolated; the EventsExecutor is experimental).
+            self.create_timer(MATCH_POLL_S, self._announce_matches)
         self._announce_matches(force=True)
 
     def announcement_values(self) -> dict[str, str]:
@@ -316,6 +298,7 @@ def run_node(factory: Callable[[], LockstepNode], args=None, own_signals: bool =
     `own_signals`: the node installs its own SIGINT/SIGTERM handlers (the recorder drains and closes its
     file instead of letting rclpy tear the context down under it).
     """
+    dds_profile.use_fast_announcements()
     try:
         if own_signals:
             rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)

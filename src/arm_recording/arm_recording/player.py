@@ -63,6 +63,8 @@ def play(path: Path, rate: float = 1.0, wait_for: tuple[str, ...] = (), out=sys.
     messages = [m for m in messages if classes[m[1]] is not None]
     due = due_times(messages, rate)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    from arm_common import dds_profile
+    dds_profile.use_fast_announcements()   # a reader that starts after us hears of us within 0.5 s
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
