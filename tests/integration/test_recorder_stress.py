@@ -104,15 +104,18 @@ def test_a_stopped_recorder_does_not_hold_the_loop_and_the_gap_it_leaves_is_said
 
     rec = load_recording(out)
     assert rec.truncated and "the recorder lost" in rec.truncation_reason
-    # Which topics lost samples is DDS's to say (one stall lost /clock only, the states still in the
-    # transport's buffers): the states have a gap, inside the stall, exactly when /joint_states is named.
+    # Which topics lost samples is DDS's to say, and a count it reports is not always a hole: one stall lost
+    # /clock only, the states still in the transport's buffers; another named /joint_states, yet every
+    # state reached the bag (seen in CI; presumably samples already in the stopped reader's shared-memory
+    # port when the writer gave up on them). So: any gap in the states lies inside the stall, and then DDS
+    # named /joint_states.
     from arm_recording.bag_reader import read_bag
     from arm_recording.bag_writer import LOST_RECORD
     lost = {topic for record in read_bag(out, topics=[]).metadata_named(LOST_RECORD) for topic in record}
     assert lost
     steps = np.round(rec.t * 1000).astype(int)
     gaps = [(a, b) for a, b in zip(steps[:-1], steps[1:]) if b - a > 1]
-    assert bool(gaps) == ("/joint_states" in lost), (gaps, lost)
+    assert not gaps or "/joint_states" in lost, (gaps, lost)
     assert all(stopped_at - 100 <= a and b <= resumed_at + 100 for a, b in gaps), (gaps, stopped_at, resumed_at)
     assert steps[0] == 0 and steps[-1] == 6000          # the end is recorded again once it runs
     twin = simulate("flex2", load("flex2-point").with_overrides({"controller": "pd", "duration": 6}).settings)
