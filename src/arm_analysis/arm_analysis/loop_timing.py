@@ -46,6 +46,8 @@ def timing_report(trace: LoopTrace, Ts: float, diagnostics: list) -> dict:
                      "std": float(np.std(period)) if len(period) else float("nan"),
                      "min": pct(period, 0), "max": pct(period, 100)},
         "tick_late_s": {"p99": pct(trace.tick_late_s, 99), "max": pct(trace.tick_late_s, 100)},
+        # The tick jitter: how far a step's period strays from Ts.
+        "period_deviation_s": {"p99": pct(np.abs(period - Ts), 99), "max": pct(np.abs(period - Ts), 100)},
         # Simulated over wall time: below 1 when the sim cannot tick at 1/Ts.
         "realtime_factor": Ts / float(np.mean(period)) if len(period) else float("nan"),
     }

@@ -3,7 +3,9 @@ process per node; composed: one process; containers: sim and driver, the control
 the middleware's ceiling for the same processes (`benchmarks/middleware_floor.py`: the same topics, QoS, message
 sizes and executor loop with every computation taken out), measured in the same invocation, run by run; the
 numpy-only floor (the same core objects, no middleware, imports apart); each process's peak RSS and CPU per
-step; the analysis time and memory of the distributed run's recording.
+step; the analysis time and memory of the distributed run's recording; and, per layout, a real-time run of
+the sampled loop at Ts = 1 ms (`clock=realtime`): its commands on time, late, too late and lost, the mean step
+period and the tick jitter's p99 (`--realtime-seconds 0` leaves it out).
 
 Figures only, never pass/fail: the machine is shared and noisy, so compare the ratios within one run.
 """
@@ -47,6 +49,32 @@ def stack_run(out: Path, duration: float, layout: str, controller: str) -> dict:
             "cpu_us_per_step": {k: round(1e6 * v / report["steps"]) for k, v in resources.get("cpu_s", {}).items()}}
 
 
+# The sampled loop the real-time clock runs (the policy mode integrates a continuous law: no tick to hold).
+REALTIME_SETTINGS = {"clock": "realtime", "Ts": 0.001, "command": "zoh", "gains": "dlqr", "variant": "physical"}
+
+
+def realtime_run(out: Path, seconds: float, layout: str) -> dict:
+    """One real-time run of `seconds` in `layout`: the counts of its commands and its tick timing."""
+    sets = [a for k, v in {**REALTIME_SETTINGS, "duration": seconds, "layout": layout}.items()
+            for a in ("--set", f"{k}={v}")]
+    proc = subprocess.run([sys.executable, "-m", "arm_bringup.cli", "run", "flex2-point", *sets, "--no-plots",
+                           "--out", str(out)], capture_output=True, text=True)
+    try:
+        report = json.loads((out / "report.json").read_text())
+    except (OSError, ValueError):
+        said = [line for line in proc.stderr.splitlines() if line.strip()]
+        return {"exit_code": proc.returncode, "error": said[-1] if said else "no output"}
+    return {"exit_code": proc.returncode, **realtime_figures(report["realtime"])}
+
+
+def realtime_figures(timing: dict) -> dict:
+    """The bench's real-time figures from a report's `realtime` (arm_analysis.loop_timing): counts, not
+    fractions."""
+    return {"Ts": timing["Ts"], "steps": timing["steps"], **timing["counts"],
+            "period_mean_ms": 1e3 * timing["period_s"]["mean"],
+            "jitter_p99_ms": 1e3 * timing["period_deviation_s"]["p99"]}
+
+
 def analysis_cost(bag: Path) -> dict:
     """Wall time and peak RSS of `arm analyze` on a recording, in a child process of its own."""
     t0 = time.perf_counter()
@@ -79,7 +107,8 @@ def say(text: str) -> None:
     print(f"arm bench: {text}", file=sys.stderr, flush=True)
 
 
-def bench(duration: float, repeat: int, controller: str, ceiling_seconds: float) -> dict:
+def bench(duration: float, repeat: int, controller: str, ceiling_seconds: float,
+          realtime_seconds: float = 0.0) -> dict:
     runs = {layout: [] for layout in LAYOUTS}
     ceiling_runs = {layout: [] for layout in LAYOUTS}
     flo = []
@@ -95,6 +124,10 @@ def bench(duration: float, repeat: int, controller: str, ceiling_seconds: float)
             flo.append(floor(duration, controller))
         say("the analysis of the distributed recording...")
         analysis = analysis_cost(Path(tmp) / "distributed0")
+        realtime = {}
+        for layout in LAYOUTS if realtime_seconds > 0 else ():
+            say(f"a {realtime_seconds:g} s real-time run at Ts = 1 ms, {layout} layout...")
+            realtime[layout] = realtime_run(Path(tmp) / f"realtime_{layout}", realtime_seconds, layout)
         errors = [json.loads((Path(tmp) / f"{layout}0" / "report.json").read_text())["errors"] for layout in LAYOUTS]
     med = statistics.median
     floor_steps_per_s = med(flo)
@@ -112,7 +145,7 @@ def bench(duration: float, repeat: int, controller: str, ceiling_seconds: float)
     composed["ratio_to_bound"] = composed["steps_per_s"] / composed["bound_steps_per_s"]
     out = {"layouts": layouts, "floor_steps_per_s": floor_steps_per_s, "floor_runs": flo,
            "duration_s": duration, "controller": controller, "repeat": repeat, "ceiling_seconds": ceiling_seconds,
-           "analysis": analysis, "identical_reports": all(e == errors[0] for e in errors)}
+           "analysis": analysis, "identical_reports": all(e == errors[0] for e in errors), "realtime": realtime}
     # The flat figures of earlier versions, for scripts that read them.
     out.update(distributed_steps_per_s=layouts["distributed"]["steps_per_s"],
                composed_steps_per_s=composed["steps_per_s"],
@@ -128,13 +161,19 @@ def main(argv=None) -> int:
     ap.add_argument("--controller", default="pd_ff")
     ap.add_argument("--ceiling-seconds", type=float, default=10.0,
                     help="wall seconds of stepping of each middleware ceiling")
+    ap.add_argument("--realtime-seconds", type=float, default=20.0,
+                    help="simulated seconds of each layout's real-time run at Ts = 1 ms (0: none)")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
+    if a.realtime_seconds < 0:
+        print(f"arm bench: error: --realtime-seconds = {a.realtime_seconds:g} is invalid: allowed a number "
+              "in [0, inf) [s] (0: no real-time runs)", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if not MIDDLEWARE_FLOOR.is_file():
         print(f"arm bench: the middleware's ceiling needs {MIDDLEWARE_FLOOR}, which is not here: run arm bench "
               "from a source checkout's environment (eval \"$(./arm env)\")", file=sys.stderr)
         return EXIT_BAD_INPUT
-    r = bench(a.duration, a.repeat, a.controller, a.ceiling_seconds)
+    r = bench(a.duration, a.repeat, a.controller, a.ceiling_seconds, a.realtime_seconds)
     if a.json:
         print(json.dumps(r))
         return 0
@@ -154,4 +193,11 @@ def main(argv=None) -> int:
         print(f"  {layout}: peak RSS [MB] {f['peak_rss_mb']}")
         print(f"  {layout}: CPU per step [µs] {f['cpu_us_per_step']}")
     print(f"  analysis of the distributed recording: {r['analysis']['wall_s']} s, {r['analysis']['peak_rss_mb']} MB")
+    for layout, f in r["realtime"].items():
+        if "error" in f:
+            print(f"  real time, {layout}: the run ended {f['exit_code']} without a report: {f['error']}")
+            continue
+        print(f"  real time at Ts = {f['Ts']:g} s, {layout}: {f['steps']} steps, on time {f['on_time']}, late "
+              f"{f['late']}, too late {f['too_late']}, lost {f['lost']}; period mean {f['period_mean_ms']:.4f} ms, "
+              f"tick jitter p99 {f['jitter_p99_ms']:.4f} ms (exit {f['exit_code']})")
     return 0
