@@ -3,7 +3,7 @@
 
 Why (measured here, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST): a participant that starts later is heard by an
 older one at once, but it learns of the older one only at the older one's next periodic announcement. An
-`arm watch` started 3 s before a 0.3 s run missed it entirely in 6 trials of 15 (the run's processes had come
+`arm watch` started 3 s before a 0.3 s run missed it entirely in 8 trials of 18 (the run's processes had come
 and gone between two announcements) and saw all of 10 with 0.5 s. The same wait held back a run's
 start whenever a node came up after the recorder. The cost is a few hundred small UDP datagrams a second
 on loopback.
