@@ -6,6 +6,9 @@ from arm_sim import supervisor as sv
 from arm_sim.supervisor import CLOSE, NEVER_READY, NO_ANSWER, RETRANSMIT, START, Supervisor
 
 
+SIM = ("sim", Announcement())   # the sim's own announcement, holding nobody to matches
+
+
 def make(wait_for=("lqr_pid", "recorder"), now=0.0):
     return Supervisor(wait_for, settle_s=0.5, start_timeout_s=60.0, retransmit_s=0.5, answer_timeout_s=10.0,
                       now=now, command_topic="/arm/motor_current")
@@ -21,12 +24,12 @@ def started(now=0.0):
 def test_the_loop_is_ready_once_every_node_announced_and_both_endpoints_matched():
     s = make()
     s.announced["lqr_pid"] = Announcement()
-    assert not s.loop_ready(command_publishers=1, state_subscribers=1)     # the recorder has not announced
+    assert not s.loop_ready(command_publishers=1, state_subscribers=1, own=SIM)     # the recorder has not announced
     s.announced["recorder"] = Announcement()
-    assert not s.loop_ready(command_publishers=0, state_subscribers=1)
-    assert not s.loop_ready(command_publishers=1, state_subscribers=0)
-    assert s.loop_ready(command_publishers=1, state_subscribers=1)
-    assert make(wait_for=()).loop_ready(0, 0)                                # nothing to wait for
+    assert not s.loop_ready(command_publishers=0, state_subscribers=1, own=SIM)
+    assert not s.loop_ready(command_publishers=1, state_subscribers=0, own=SIM)
+    assert s.loop_ready(command_publishers=1, state_subscribers=1, own=SIM)
+    assert make(wait_for=()).loop_ready(0, 0, SIM)                               # nothing to wait for
 
 
 def test_the_loop_waits_for_every_writer_to_match_its_declared_readers_and_says_which_never_did():

@@ -32,15 +32,24 @@ CEILING_VARIANT = {"distributed": "full", "composed": "composed", "containers": 
 MIDDLEWARE_FLOOR = Path(__file__).resolve().parents[3] / "benchmarks" / "middleware_floor.py"
 
 
+def arm_run(out: Path, settings: dict) -> subprocess.CompletedProcess:
+    """`arm run flex2-point` with `settings` into `out`, its output captured."""
+    sets = [a for k, v in settings.items() for a in ("--set", f"{k}={v}")]
+    return subprocess.run([sys.executable, "-m", "arm_bringup.cli", "run", "flex2-point", *sets, "--no-plots",
+                           "--out", str(out)], capture_output=True, text=True)
+
+
+def last_line(proc: subprocess.CompletedProcess) -> str:
+    """A run's own one-line reason for its end (its last line on stderr)."""
+    said = [line for line in proc.stderr.splitlines() if line.strip()]
+    return said[-1] if said else "no output"
+
+
 def stack_run(out: Path, duration: float, layout: str, controller: str) -> dict:
-    proc = subprocess.run([sys.executable, "-m", "arm_bringup.cli", "run", "flex2-point", "--set",
-                           f"duration={duration}", "--set", f"controller={controller}", "--set",
-                           f"layout={layout}", "--no-plots", "--out", str(out)],
-                          capture_output=True, text=True)
+    proc = arm_run(out, {"duration": duration, "controller": controller, "layout": layout})
     if proc.returncode != 0:   # the run's own one-line reason, not a CalledProcessError
-        said = [line for line in proc.stderr.splitlines() if line.strip()]
-        raise ArmError(f"the bench's {layout} run ended {proc.returncode}: "
-                       f"{said[-1] if said else 'no output'}", exit_code=proc.returncode)
+        raise ArmError(f"the bench's {layout} run ended {proc.returncode}: {last_line(proc)}",
+                       exit_code=proc.returncode)
     report = json.loads((out / "report.json").read_text())
     resources = json.loads((out / "run" / "resources.json").read_text())
     return {"steps_per_s": report["steps_per_s"], "steps": report["steps"], "lost": report["counts"],
@@ -55,15 +64,11 @@ REALTIME_SETTINGS = {"clock": "realtime", "Ts": 0.001, "command": "zoh", "gains"
 
 def realtime_run(out: Path, seconds: float, layout: str) -> dict:
     """One real-time run of `seconds` in `layout`: the counts of its commands and its tick timing."""
-    sets = [a for k, v in {**REALTIME_SETTINGS, "duration": seconds, "layout": layout}.items()
-            for a in ("--set", f"{k}={v}")]
-    proc = subprocess.run([sys.executable, "-m", "arm_bringup.cli", "run", "flex2-point", *sets, "--no-plots",
-                           "--out", str(out)], capture_output=True, text=True)
+    proc = arm_run(out, {**REALTIME_SETTINGS, "duration": seconds, "layout": layout})
     try:
         report = json.loads((out / "report.json").read_text())
     except (OSError, ValueError):
-        said = [line for line in proc.stderr.splitlines() if line.strip()]
-        return {"exit_code": proc.returncode, "error": said[-1] if said else "no output"}
+        return {"exit_code": proc.returncode, "error": last_line(proc)}
     return {"exit_code": proc.returncode, **realtime_figures(report["realtime"])}
 
 

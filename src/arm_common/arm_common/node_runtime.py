@@ -45,22 +45,21 @@ MATCH_POLL_S = 0.1   # how often an announced node looks whether its endpoints' 
 # messages, kept for any reader that joins late, like /robot_description.
 LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                          history=HistoryPolicy.KEEP_LAST, depth=run_description.DEPTH)
-DESCRIPTION_QOS = LATCHED_QOS
 # /diagnostics: the latest statuses for a late reader (`arm watch` learns the run's end from the final one).
 STATUS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                         history=HistoryPolicy.KEEP_LAST, depth=10)
 LATCHED_TOPICS = {run_description.TOPIC: LATCHED_QOS, "/arm/controller_design": LATCHED_QOS,
                   "/diagnostics": STATUS_QOS}
-
-
-def qos_for(topic: str) -> QoSProfile:
-    """The QoS a run's writer of `topic` offers (and its readers ask)."""
-    return LATCHED_TOPICS.get(topic, RUN_QOS)
 SPIN_TIMEOUT_S = 0.05
 
 _TYPE_OF = {"float": Parameter.Type.DOUBLE, "int": Parameter.Type.INTEGER, "bool": Parameter.Type.BOOL,
             "str": Parameter.Type.STRING, "float_array": Parameter.Type.DOUBLE_ARRAY,
             "str_array": Parameter.Type.STRING_ARRAY}
+
+
+def qos_for(topic: str) -> QoSProfile:
+    """The QoS a run's writer of `topic` offers (and its readers ask)."""
+    return LATCHED_TOPICS.get(topic, RUN_QOS)
 
 
 class NodeStartError(RuntimeError):
@@ -116,7 +115,7 @@ class LockstepNode(Node):
         self.malformed = Counters()   # per topic: received bytes that are not the topic's CDR
         self.pending_parameters: dict = {}   # live changes accepted, to take effect at the next step
         self._ready_pub = None        # /arm/ready, once the node has announced itself
-        self._announced_matches = None
+        self._announced_values = None
 
     # -- the node's description and its live parameters (arm_common.run_description) -------------------
     def describe(self, schema: tuple[Param, ...], values: dict) -> None:
@@ -124,7 +123,7 @@ class LockstepNode(Node):
         from std_msgs.msg import String
         self._schema, self._described = schema, dict(values)
         self._live = [p.name for p in schema if p.live]
-        self.description_pub = self.create_publisher(String, run_description.TOPIC, DESCRIPTION_QOS)
+        self.description_pub = self.create_publisher(String, run_description.TOPIC, LATCHED_QOS)
         self.description_pub.publish(String(data=run_description.message(self.get_name(), values, self._live)))
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
@@ -174,12 +173,13 @@ class LockstepNode(Node):
 
     def announcement_values(self) -> dict[str, str]:
         """The announcement's key-values now: topics, and the matches of every writer and reader."""
-        readers: dict[str, int] = {}
-        for pub in self.publishers:
-            readers[pub.topic_name] = readers.get(pub.topic_name, 0) + pub.get_subscription_count()
-        writers: dict[str, int] = {}
-        for sub in self.subscriptions:
-            writers[sub.topic_name] = writers.get(sub.topic_name, 0) + sub.get_publisher_count()
+        def per_topic(endpoints, matches) -> dict[str, int]:
+            counts: dict[str, int] = {}
+            for e in endpoints:
+                counts[e.topic_name] = counts.get(e.topic_name, 0) + matches(e)
+            return counts
+        readers = per_topic(self.publishers, lambda pub: pub.get_subscription_count())
+        writers = per_topic(self.subscriptions, lambda sub: sub.get_publisher_count())
         return {PUBLISHES_KEY: publishes_value(p.topic_name for p in self.publishers),
                 SUBSCRIBES_KEY: subscribes_value(s.topic_name for s in self.subscriptions),
                 MATCHED_KEY: matched_value(readers), MATCHED_WRITERS_KEY: matched_value(writers)}
@@ -188,10 +188,10 @@ class LockstepNode(Node):
         if self._ready_pub is None:   # not announced yet: the first announcement carries the counts
             return
         values = self.announcement_values()
-        if values == self._announced_matches and not force:
+        if values == self._announced_values and not force:
             return
         from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-        self._announced_matches = values
+        self._announced_values = values
         self._ready_pub.publish(DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_name(), message="ready",
                                                  values=[KeyValue(key=k, value=v) for k, v in values.items()]))
 

@@ -115,8 +115,8 @@ class RecorderNode(LockstepNode):
 
     def _loss_counter(self, topic):
         def on_lost(status) -> None:
-            # The run's writers keep the last RUN_QOS_DEPTH samples (node_runtime): a reader stalled longer (the recorder
-            # stopped, or starved of CPU) loses the older ones, and DDS says so here.
+            # The run's writers keep the last RUN_QOS_DEPTH samples (node_runtime): a reader stalled longer
+            # (the recorder stopped, or starved of CPU) loses the older ones, and DDS says so here.
             self.lost[topic] = int(status.total_count)
             self.get_logger().error(f"lost {status.total_count} {topic} messages: the recording has a gap",
                                     throttle_duration_sec=1.0)

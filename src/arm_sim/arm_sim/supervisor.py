@@ -51,8 +51,7 @@ class Supervisor:
     def started(self) -> bool:
         return self.started_at is not None
 
-    def loop_ready(self, command_publishers: int, state_subscribers: int,
-                   own: tuple[str, Announcement] | None = None) -> bool:
+    def loop_ready(self, command_publishers: int, state_subscribers: int, own: tuple[str, Announcement]) -> bool:
         """Every awaited node announced, every writer and reader of theirs and of the sim (`own`: its name and
         what it would announce) matched what the nodes declare, a publisher of the command and a subscriber of the
         state matched (nothing awaited: ready at once)."""
@@ -60,8 +59,8 @@ class Supervisor:
             return True
         if not all(n in self.announced for n in self.wait_for) or command_publishers < 1 or state_subscribers < 1:
             return False
-        announced = dict(self.announced) if own is None else {**self.announced, own[0]: own[1]}
-        self.endpoints_waiting = unmatched_endpoints(announced, [*self.wait_for, *(() if own is None else (own[0],))])
+        name, announcement = own
+        self.endpoints_waiting = unmatched_endpoints({**self.announced, name: announcement}, [*self.wait_for, name])
         return not self.endpoints_waiting
 
     def poll(self, now: float, ready: Callable[[], bool]) -> str | None:
