@@ -103,3 +103,11 @@ def test_a_bad_ros_domain_id_is_refused_before_anything_starts(tmp_path):
                           capture_output=True, text=True, timeout=120, env=env)
     assert_one_line_error(proc, EXIT_BAD_INPUT, "ROS_DOMAIN_ID", "'abc'", "[0, 232]")
     assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("domain", ["999", "-1", "abc"])
+def test_arm_watch_refuses_a_domain_outside_what_dds_can_use_in_one_line(domain):
+    """Fast DDS itself would print an RTPS port error and fail: the command names the option instead."""
+    proc = subprocess.run([sys.executable, "-m", "arm_bringup.cli", "watch", "--domain", domain],
+                          capture_output=True, text=True, timeout=120)
+    assert_one_line_error(proc, EXIT_BAD_INPUT, "--domain", repr(domain), "[0, 232]")

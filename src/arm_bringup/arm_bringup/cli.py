@@ -95,6 +95,21 @@ def analyse_and_write(path: Path, window=None, plots=True, system_name: str | No
     return module.analyse_recording(rec, window, plots, out), module
 
 
+MAX_DOMAIN_ID = 232   # Fast DDS: a higher ROS_DOMAIN_ID gives an RTPS port above 65535
+
+
+def checked_domain(text: str, what: str) -> int:
+    """A ROS_DOMAIN_ID given as `text` by `what`; ArmError (exit 2) outside [0, MAX_DOMAIN_ID]."""
+    if not text.isdigit() or not 0 <= int(text) <= MAX_DOMAIN_ID:
+        raise ArmError(f"{what} = {text!r} is invalid: allowed an integer in [0, {MAX_DOMAIN_ID}]")
+    return int(text)
+
+
+def cmd_watch(args) -> int:
+    from arm_bringup.watch import watch_domain
+    return watch_domain(checked_domain(args.domain, "--domain"))
+
+
 def chosen_domain() -> int | None:
     """The user's ROS_DOMAIN_ID (ARM_ROS_DOMAIN_ID first), so that `ros2 topic echo` in their shell sees the
     run; None: pick a free one."""
@@ -102,9 +117,7 @@ def chosen_domain() -> int | None:
     text = os.environ.get(name, "").strip()
     if not text:
         return None
-    if not text.isdigit() or not 0 <= int(text) <= 232:
-        raise ArmError(f"environment variable {name} = {text!r} is invalid: allowed an integer in [0, 232]")
-    return int(text)
+    return checked_domain(text, f"environment variable {name}")
 
 
 def cmd_run(args) -> int:
@@ -255,8 +268,8 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--watch", action="store_true", help="live view: step rate, errors, currents, driver counters")
     r.set_defaults(func=cmd_run)
     w = sub.add_parser("watch", help="live view of a running stack in ROS_DOMAIN_ID N")
-    w.add_argument("--domain", type=int, required=True)
-    w.set_defaults(func=lambda a: __import__("arm_bringup.watch", fromlist=["watch_domain"]).watch_domain(a.domain))
+    w.add_argument("--domain", required=True, help=f"the run's ROS_DOMAIN_ID, in [0, {MAX_DOMAIN_ID}]")
+    w.set_defaults(func=cmd_watch)
     a = sub.add_parser("analyze", help="analyse a recording (bag directory or .mcap)")
     a.add_argument("path")
     a.add_argument("--window", nargs=2, type=float, metavar=("T0", "T1"),
