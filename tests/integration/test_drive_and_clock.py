@@ -60,3 +60,17 @@ def test_realtime_clock_records_and_reports_the_loop_timing(bags):
     assert len(arrived) == steps - rt["held_steps"] and np.all(arrived > 0)
     assert set(rt["lockstep"]) == {"e1", "e3", "e5", "e7"}
     assert topic_counts(bags / "rt")["/arm/loop_timing"] == steps
+
+
+def test_realtime_clock_on_an_rclpy_timer_and_a_thread_the_machine_refuses_a_cpu(bags):
+    """Both clocks tick every step; a CPU the machine has not is said in the sim's log, and the run goes on."""
+    settings = {**SAMPLED, "controller": "pd", "duration": 0.2, "Ts": 0.005, "clock": "realtime",
+                "layout": "composed"}
+    for name, clock in (("timer", {"realtime_thread": "false"}),
+                        ("thread", {"realtime_thread": "true", "realtime_cpu": 1023, "realtime_gc": "disabled"})):
+        arm("run", "flex2-point", *sets(**settings, **clock), "--no-plots", "--out", str(bags / name))
+        report = json.loads((bags / name / "report.json").read_text())
+        assert report["realtime"]["steps"] == 40 == topic_counts(bags / name)["/arm/loop_timing"]
+    log = (bags / "thread" / "run" / "logs" / "composed.log").read_text()
+    assert "CPU 1023 refused" in log and "any CPU" in log
+    assert "refused" not in (bags / "timer" / "run" / "logs" / "composed.log").read_text()

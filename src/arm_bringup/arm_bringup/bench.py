@@ -60,11 +60,19 @@ def stack_run(out: Path, duration: float, layout: str, controller: str) -> dict:
 
 # The sampled loop the real-time clock runs (the policy mode integrates a continuous law: no tick to hold).
 REALTIME_SETTINGS = {"clock": "realtime", "Ts": 0.001, "command": "zoh", "gains": "dlqr", "variant": "physical"}
+# Every real-time measure the sim has (benchmarks/realtime_measures.py gives each one's effect): the clock on
+# its own thread with SCHED_FIFO and a CPU of its own, no collection during the run, no 3D view.
+REALTIME_MEASURES = {"realtime_thread": "true", "realtime_gc": "disabled", "realtime_priority": 80,
+                     "realtime_cpu": 1, "display_hz": 0}
+# Beside the bench's layouts, the control loop in one process with the recorder apart (its callbacks and
+# MCAP writing off the loop's core): the container layout a real-time user would pick.
+LOOP_APART = "sim+current_driver+lqr_pid+feedforward+reference"
+REALTIME_LAYOUTS = LAYOUTS + (LOOP_APART,)
 
 
 def realtime_run(out: Path, seconds: float, layout: str) -> dict:
     """One real-time run of `seconds` in `layout`: the counts of its commands and its tick timing."""
-    proc = arm_run(out, {**REALTIME_SETTINGS, "duration": seconds, "layout": layout})
+    proc = arm_run(out, {**REALTIME_SETTINGS, **REALTIME_MEASURES, "duration": seconds, "layout": layout})
     try:
         report = json.loads((out / "report.json").read_text())
     except (OSError, ValueError):
@@ -130,9 +138,9 @@ def bench(duration: float, repeat: int, controller: str, ceiling_seconds: float,
         say("the analysis of the distributed recording...")
         analysis = analysis_cost(Path(tmp) / "distributed0")
         realtime = {}
-        for layout in LAYOUTS if realtime_seconds > 0 else ():
+        for i, layout in enumerate(REALTIME_LAYOUTS if realtime_seconds > 0 else ()):
             say(f"a {realtime_seconds:g} s real-time run at Ts = 1 ms, {layout} layout...")
-            realtime[layout] = realtime_run(Path(tmp) / f"realtime_{layout}", realtime_seconds, layout)
+            realtime[layout] = realtime_run(Path(tmp) / f"realtime_{i}", realtime_seconds, layout)
         errors = [json.loads((Path(tmp) / f"{layout}0" / "report.json").read_text())["errors"] for layout in LAYOUTS]
     med = statistics.median
     floor_steps_per_s = med(flo)

@@ -9,6 +9,17 @@ SIM_COMMON_PARAMETERS = (
     Param("clock", "str", "lockstep", "lockstep: each step waits for its command (deterministic); realtime: "
           "the sim ticks on the wall clock every Ts and a command that misses its tick is not applied",
           choices=("lockstep", "realtime")),
+    Param("realtime_thread", "bool", True, "clock=realtime: tick on a thread of its own that sleeps to absolute "
+          "deadlines and takes the interpreter's lock at once (false: on an rclpy timer, queued behind the "
+          "process's other callbacks)"),
+    Param("realtime_priority", "int", 0, "clock=realtime with realtime_thread: the clock thread's SCHED_FIFO "
+          "priority (0: normal scheduling; refused without CAP_SYS_NICE or an rtprio limit, said in the log)",
+          min=0, max=99),
+    Param("realtime_cpu", "int", -1, "clock=realtime with realtime_thread: the CPU the clock thread is pinned "
+          "to (-1: any)", min=-1, max=1023),
+    Param("realtime_gc", "str", "frozen", "clock=realtime: the garbage collector of the sim's process once the "
+          "wall clock starts: normal, frozen (gc.freeze: what start-up made is never scanned again), "
+          "disabled (frozen, and no collection until the run ends)", choices=("normal", "frozen", "disabled")),
     Param("duration", "float", 20.0, "simulated time of the run", "s", min=1e-6, max=1e5),
     Param("divergence_limit", "float", 1e4, "largest |state| before the run is declared diverged",
           "rad, rad/s", min=1.0, max=1e12),

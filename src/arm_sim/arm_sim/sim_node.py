@@ -1,10 +1,13 @@
 """`sim`: the simulator node, an rclpy adapter. One step: publish /clock and /joint_states for t_k, wait for
 the motor command stamped t_k, integrate over [t_k, t_k+1), go on (`arm_sim.sim_loop`); when step 0 goes,
-a state is re-sent or the run is given up: `arm_sim.supervisor`; clock=realtime: `arm_sim.realtime`.
+a state is re-sent or the run is given up: `arm_sim.supervisor`; clock=realtime: `arm_sim.realtime`, its
+ticks on a thread of their own (`arm_sim.tick_clock`) or an rclpy timer.
 """
 from __future__ import annotations
 
+import gc
 import json
+import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -19,6 +22,7 @@ from arm_sim.display_publisher import DisplayPublisher
 from arm_sim.parameters import sim_schema
 from arm_sim.realtime import LOOP_TIMING_NAMES, RealtimeLoop
 from arm_sim.sim_loop import SimLoop, UnsupportedCommand
+from arm_sim.tick_clock import TickClock, switch_interval_for
 
 
 class SimNode(LockstepNode):
@@ -46,7 +50,12 @@ class SimNode(LockstepNode):
         self.create_timer(0.02, self.on_poll)
         self.rt = RealtimeLoop(c["Ts"], len(self.loop.plant.motor_names)) if c["clock"] == "realtime" else None
         self.timing_pub = None if self.rt is None else self.create_publisher(JointState, "/arm/loop_timing", RUN_QOS)
-        self.tick_timer = None                    # real time: the wall clock, started by step 0's command
+        # Real time: the wall clock, started by step 0's command; the tick and the command callback share
+        # the command slot and the state (the tick may run on the clock's own thread).
+        self.tick_timer = self.tick_clock = None
+        self.rt_lock = threading.Lock()
+        self.tick_end: tuple | None = None        # why the ticking stopped, for the executor thread to act on
+        self.tick_ended_at = 0.0
 
     def publish_state(self, current=None):
         if self.rt is not None:
@@ -68,54 +77,100 @@ class SimNode(LockstepNode):
         self.loop.counts["retransmits"] += action == sv.RETRANSMIT
         if action == sv.START:   # the launcher reads this line: start-up is over, stepping begins
             print(f"progress 0/{self.loop.n_steps}", flush=True)
+            if self.rt is not None:
+                self.tame_collector()
         if action in (sv.START, sv.RETRANSMIT):
-            self.publish_state()
+            with self.rt_lock:
+                self.publish_state()
         elif action is not None:
             self.finish(*self.supervisor.ending(action, self.loop.k * self.cfg["Ts"], self.get_node_names()))
+        elif self.tick_clock is not None and not self.tick_clock.running:
+            self.after_ticking()
+
+    def tame_collector(self) -> None:
+        """realtime_gc: before the wall clock starts, what start-up made leaves the collector's scans (a full
+        collection of it costs milliseconds), and `disabled`: the collector waits for the run's end."""
+        if self.cfg["realtime_gc"] != "normal":
+            gc.collect()
+            gc.freeze()
+        if self.cfg["realtime_gc"] == "disabled":
+            gc.disable()
 
     def on_command(self, msg: cdr.JointStateData):
         if self.rt is not None:
             return self.on_realtime_command(msg)
         if self.loop.accepts(msg.stamp_ns, running=self.supervisor.started and not self.done) and \
                 (law := self.loop.read(msg)) is not None:
-            self.advance(law)
-            if not self.done and (end := self.loop.after_step(commands.flagged_nodes(msg.name))):
+            end = self.advance(law) or self.loop.after_step(commands.flagged_nodes(msg.name))
+            if end is not None:
                 self.finish(*end)
 
-    def advance(self, law) -> None:
-        """Integrate the current step under `law` and publish the next state (or end a diverged run)."""
+    def advance(self, law) -> tuple[int, str] | None:
+        """Integrate the current step under `law` and publish the next state; the run's end if it diverged."""
         applied = self.loop.step(law)
         self.supervisor.progressed(time.monotonic())
         self.publish_state(applied)
-        if (end := self.loop.diverged()) is not None:
-            self.finish(*end)
+        return self.loop.diverged()
 
     def on_realtime_command(self, msg: cdr.JointStateData):
         step = msg.stamp_ns // self.loop.ts_ns
         running = self.supervisor.started and not self.done and step < self.loop.n_steps
         if not running or (law := self.loop.read(msg)) is None:
             return
-        now = time.monotonic()
-        if not self.rt.command(step, law, commands.flagged_nodes(msg.name), now, self.loop.k):
+        with self.rt_lock:
+            now = time.monotonic()
+            accepted = self.rt.command(step, law, commands.flagged_nodes(msg.name), now, self.loop.k)
+        if not accepted:
             self.loop.counts["stale"] += 1
-        elif self.tick_timer is None:   # step 0 is answered: the wall clock starts
-            self.supervisor.free_run(now)
-            self.tick_timer = self.create_timer(self.cfg["Ts"], self.on_tick)
+        elif not self.supervisor.free_running:
+            self.start_clock(now)   # step 0 is answered: the wall clock starts
 
-    def on_tick(self):
+    def start_clock(self, now: float) -> None:
+        c = self.cfg
+        self.supervisor.free_run(now)
+        if not c["realtime_thread"]:
+            self.tick_timer = self.create_timer(c["Ts"], self.on_timer_tick)
+            return
+        self.tick_clock = TickClock(self.tick, c["realtime_priority"], c["realtime_cpu"],
+                                    switch_interval_for(c["Ts"]), on_refused=self.get_logger().warning)
+        self.tick_clock.start(now + c["Ts"])
+
+    def on_timer_tick(self):
+        if self.tick() is None:
+            self.tick_timer.cancel()
+            self.after_ticking()
+
+    def tick(self) -> float | None:
+        """The tick that ends the current step: integrate it under the law in time (or the held one) and
+        publish the next state. Returns the next tick's deadline, or None when the ticking is over
+        (`tick_end`: why; the executor thread acts on it in `after_ticking`)."""
+        with self.rt_lock:
+            if self.done or self.supervisor.closing_at is not None:
+                return None
+            now, step, Ts = time.monotonic(), self.loop.k, self.cfg["Ts"]
+            law, flagged, timing = self.rt.tick(step, now, self.supervisor.started_at + (step + 1) * Ts)
+            diverged = self.advance(law)
+            self.timing_pub.publish(messages.joint_state(step * self.loop.ts_ns, LOOP_TIMING_NAMES, effort=timing))
+            if diverged or flagged or self.loop.over:
+                self.tick_end = diverged or (self.loop.after_step(flagged, lockstep=False) if flagged else None)
+                self.tick_ended_at = now
+                return None
+            return self.supervisor.started_at + (self.loop.k + 1) * Ts
+
+    def after_ticking(self) -> None:
+        """On the executor thread, once the ticks stopped: end the run (diverged, or a watchdog's flag), or
+        give the last commands a moment to arrive (only then is a missing one lost, not too late)."""
+        if self.tick_clock is not None:
+            self.tick_clock.stop()
+            failure, self.tick_clock = self.tick_clock.failure, None
+            if failure is not None:
+                raise failure
         if self.done or self.supervisor.closing_at is not None:
             return
-        now, step, Ts = time.monotonic(), self.loop.k, self.cfg["Ts"]
-        law, flagged, timing = self.rt.tick(step, now, self.supervisor.started_at + (step + 1) * Ts)
-        self.advance(law)
-        self.timing_pub.publish(messages.joint_state(step * self.loop.ts_ns, LOOP_TIMING_NAMES, effort=timing))
-        if self.done or not (flagged or self.loop.over):
-            return
-        self.tick_timer.cancel()
-        if flagged:
-            self.finish(*self.loop.after_step(flagged, lockstep=False))
-        else:   # give the last commands a moment to arrive: only then is a missing one lost, not too late
-            self.supervisor.close_after(now, max(0.05, 5 * Ts))
+        if self.tick_end is not None:
+            self.finish(*self.tick_end)
+        else:
+            self.supervisor.close_after(self.tick_ended_at, max(0.05, 5 * self.cfg["Ts"]))
 
     def exit_code_when_stopped(self) -> int:
         return self.exit_code if self.done else 130   # stopped before the run ended: it did not complete
@@ -123,6 +178,10 @@ class SimNode(LockstepNode):
     def finish(self, code: int, message: str):
         if self.done:   # once: composed, the timers keep firing while the recorder drains
             return
+        if self.tick_clock is not None:   # stopped before its run's end (no answer, a signal)
+            self.tick_clock.stop()
+        if self.rt is not None and self.cfg["realtime_gc"] == "disabled":
+            gc.enable()
         values = self.loop.final_values(code, self.supervisor.wall_s(time.monotonic()), self.malformed_counts(),
                                         self.rt.timing.summary(self.loop.k) if self.rt is not None else {})
         level = OK if code == 0 else ERROR

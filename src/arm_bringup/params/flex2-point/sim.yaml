@@ -19,6 +19,10 @@ sim:
     m1: 1.0
     m2: 1.0
     progress_every_s: 5.0
+    realtime_cpu: -1
+    realtime_gc: frozen
+    realtime_priority: 0
+    realtime_thread: true
     retransmit_s: 0.5
     run_settings: '{"L2": 0.8, "Ts": 0.001, "command": "policy", "compose": false,
       "controller": "pd_ff", "current_limit": Infinity, "duration": 20.0, "feedforward":
