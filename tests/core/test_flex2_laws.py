@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from arm_analysis.flex2.analysis import compare, windowed_extremes
-from arm_control.flex2.feedforward import feedforward_current
+from arm_control.flex2.feedforward import LastFeedforward, feedforward_current
 from arm_control.flex2.lqr_pid import LqrPid
 from arm_control.flex2.references import reference
 from arm_models.flex2 import model as fm
@@ -108,6 +108,16 @@ def test_published_feedforward_is_eq_2_50_as_printed():
     G = fm.gravity(p, x_ref[0], x_ref[2])
     P = fm.link_inverse_inertia(p, x_ref[2])
     assert np.allclose(feedforward_current(p, "published", x_ref), [P[0] @ G, P[1] @ G])
+
+
+def test_the_last_feedforward_is_the_feedforward_of_each_reference_asked_for():
+    p = fm.Flex2Params()
+    last = LastFeedforward(p, "published")
+    for t in (0.0, 0.0, 0.5, 0.5, 0.0):      # repeated and changed references
+        x_ref, _ = reference("rotating", t)
+        np.testing.assert_array_equal(last(x_ref), feedforward_current(p, "published", x_ref))
+    with pytest.raises(ValueError):
+        last(x_ref)[0] = 1.0                  # handed out again: nobody may change it
 
 
 def test_rotating_reference_and_its_rate_are_consistent_and_unwrapped():

@@ -71,8 +71,9 @@ class CurrentDriver:
         if feedback is not None and feedback.gain is not None:
             parts.update({"feedback.gain": feedback.gain, "feedback.reference": feedback.reference,
                           "feedback.reference_rate": feedback.reference_rate})
-        given = [np.asarray(v, dtype=float).ravel() for v in parts.values() if v is not None]
-        if given and self._bad("", np.concatenate(given)):   # all parts at once; the reason from the first bad one
+        given = [v for v in parts.values() if v is not None]
+        # All parts at once (flattened, as floats); the reason from the first bad one.
+        if given and self._bad("", np.concatenate(given, axis=None, dtype=float)):
             for name, values in parts.items():
                 reason = "" if values is None else self._bad(name, values)
                 if reason:

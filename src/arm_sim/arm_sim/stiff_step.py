@@ -29,14 +29,15 @@ _largest = np.maximum.reduce
 
 
 def phi_functions(hW: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """φ1(hW), φ2(hW) from expm([[hW, I, 0], [0, 0, I], [0, 0, 0]]) (its top block row)."""
+    """φ1(hW), φ2(hW) from expm([[hW, I, 0], [0, 0, I], [0, 0, 0]]) (its top block row), as contiguous
+    copies: the compiled sub-steps hand φ1 to BLAS, which would otherwise take a copy at every product."""
     n = hW.shape[0]
     block = np.zeros((3 * n, 3 * n))
     block[:n, :n] = hW
     block[:n, n:2 * n] = np.eye(n)
     block[n:2 * n, 2 * n:] = np.eye(n)
     E = expm(block)
-    return E[:n, n:2 * n], E[:n, 2 * n:]
+    return E[:n, n:2 * n].copy(), E[:n, 2 * n:].copy()
 
 
 class ExponentialStepper:
@@ -44,14 +45,17 @@ class ExponentialStepper:
 
     `f(x, U)` is the plant derivative, `state_jacobian(x)` its ∂f/∂x, `B` its (constant) ∂f/∂U.
     `refresh_tolerance` is the largest state drift (∞-norm) from the Jacobian's operating point before it is
-    recomputed; 0 recomputes every step.
+    recomputed; 0 recomputes every step. `kernel`, where the plant has one, runs an unlimited law's sub-steps
+    compiled: `kernel(z, j, τs, h, φ1, ramp, operating point, tolerance, current, gain, reference, rate)` as
+    `arm_models.flex2.equations.substeps` (the plant's constants bound); limited laws always run here.
     """
 
     def __init__(self, f: Derivative, state_jacobian: StateJacobian, B: np.ndarray, period: float,
-                 substeps: int, refresh_tolerance: float = 1e-3):
+                 substeps: int, refresh_tolerance: float = 1e-3, kernel: Callable | None = None):
         if period <= 0 or substeps < 1:
             raise ValueError("period must be > 0 and substeps >= 1")
         self._f, self._state_jacobian, self._B = f, state_jacobian, B
+        self._kernel = kernel
         self._h = period / substeps
         self._substeps = substeps
         self._tolerance = refresh_tolerance
@@ -61,7 +65,8 @@ class ExponentialStepper:
         self._phi: tuple[np.ndarray, np.ndarray] | None = None
         self.jacobian_updates = 0
         self._taus = [j * self._h for j in range(substeps)]      # each sub-step's τ
-        self._taus_column = np.array(self._taus)[:, None]
+        self._taus_array = np.array(self._taus)
+        self._taus_column = self._taus_array[:, None]
         self._all_closed = np.zeros(B.shape[1], dtype=bool)
 
     def _drifted(self, x: np.ndarray) -> bool:
@@ -73,15 +78,17 @@ class ExponentialStepper:
         return _largest(np.abs(d)) > self._tolerance
 
     def _phis(self, x: np.ndarray, law: MotorLaw, open_inputs: np.ndarray, gain_key: tuple):
-        stale = self._cache_key != gain_key or self._cache_point is None or self._drifted(x)
-        if stale:
-            W = self._state_jacobian(x)
-            if law.gain is not None:
-                W = W - self._B @ (law.gain * ~open_inputs[:, None])
-            self._phi = phi_functions(self._h * W)
-            self._cache_key, self._cache_point = gain_key, x.copy()
-            self.jacobian_updates += 1
+        if self._cache_key != gain_key or self._cache_point is None or self._drifted(x):
+            self._refresh(x, law, open_inputs, gain_key)
         return self._phi
+
+    def _refresh(self, x: np.ndarray, law: MotorLaw, open_inputs: np.ndarray, gain_key: tuple):
+        W = self._state_jacobian(x)
+        if law.gain is not None:
+            W = W - self._B @ (law.gain * ~open_inputs[:, None])
+        self._phi = phi_functions(self._h * W)
+        self._cache_key, self._cache_point = gain_key, x.copy()
+        self.jacobian_updates += 1
 
     def step(self, x: np.ndarray, law: MotorLaw) -> np.ndarray:
         h, f = self._h, self._f
@@ -91,12 +98,14 @@ class ExponentialStepper:
         gain_bytes = None if law.gain is None else law.gain.tobytes()
         open_inputs = self._all_closed
         gain_key = (gain_bytes, open_inputs.tobytes())
-        ramps = law.gain is not None and bool(np.any(law.reference_rate))
+        ramps = law.gain is not None and bool(law.reference_rate.any())
+        z = np.array(x, dtype=float)
+        if self._kernel is not None and not limited:
+            return self._compiled_substeps(z, law, gain_key, ramps)
         # Unlimited feedback: U = current + K (x̃ + dx̃/dt·τ − z) (MotorLaw.current_at), with the reference at
         # every sub-step's τ computed at once. A limited law clips and saturates: the law evaluates itself.
         references = (None if limited or law.gain is None
                       else law.reference + law.reference_rate * self._taus_column)
-        z = np.array(x, dtype=float)
         ramp, ramp_from = None, None
         for j, tau in enumerate(self._taus):
             if limited:
@@ -109,10 +118,28 @@ class ExponentialStepper:
             z = z + h * (phi1 @ f(z, U))
             if ramps:
                 if ramp_from is not phis:
-                    # The reference's ramp enters through φ2; constant while φ and the open inputs are.
-                    closed_gain = law.gain * ~open_inputs[:, None]
-                    ramp, ramp_from = h * h * (phi2 @ (self._B @ (closed_gain @ law.reference_rate))), phis
+                    ramp, ramp_from = self._ramp(law, open_inputs, phi2), phis
                 z = z + ramp
                 if limited:
                     ramp_from = None
+        return z
+
+    def _ramp(self, law: MotorLaw, open_inputs: np.ndarray, phi2: np.ndarray) -> np.ndarray:
+        """The reference's ramp, h² φ2 ∂F/∂τ: constant while φ and the open inputs are."""
+        closed_gain = law.gain * ~open_inputs[:, None]
+        return self._h * self._h * (phi2 @ (self._B @ (closed_gain @ law.reference_rate)))
+
+    def _compiled_substeps(self, z: np.ndarray, law: MotorLaw, gain_key: tuple, ramps: bool) -> np.ndarray:
+        """The step of an unlimited law in the kernel, back here (scipy's expm) only to refresh φ: at the start
+        for a new gain, and where the kernel stops at a drifted state (the kernel tests the drift itself)."""
+        current = np.asarray(law.current, dtype=float)
+        j, stale = 0, self._cache_key != gain_key or self._cache_point is None
+        while j < self._substeps:
+            if stale:
+                self._refresh(z, law, self._all_closed, gain_key)
+            phi1, phi2 = self._phi
+            ramp = self._ramp(law, self._all_closed, phi2) if ramps else None
+            j = self._kernel(z, j, self._taus_array, self._h, phi1, ramp, self._cache_point, self._tolerance,
+                             current, law.gain, law.reference, law.reference_rate)
+            stale = True
         return z

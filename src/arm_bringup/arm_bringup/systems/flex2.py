@@ -94,7 +94,7 @@ def flex2_nodes(settings: dict) -> list[NodeSpec]:
 
 def flex2_twin(nodes: list[NodeSpec]):
     """The flex2 loop without middleware, from the nodes' validated parameters and their core objects."""
-    from arm_control.flex2.feedforward import feedforward_current
+    from arm_control.flex2.feedforward import LastFeedforward
     from arm_control.flex2.lqr_pid import law_from_config
     from arm_control.flex2.references import reference
     from arm_models.flex2.model import Flex2Params
@@ -110,7 +110,7 @@ def flex2_twin(nodes: list[NodeSpec]):
     cfg = {n.name: n.params for n in nodes}
     ref, ctl, drv, sim = cfg["reference"], cfg["lqr_pid"], cfg["current_driver"], cfg["sim"]
     ff = cfg.get("feedforward")
-    ff_params = None if ff is None else Flex2Params.from_config(ff)
+    feedforward = None if ff is None else LastFeedforward(Flex2Params.from_config(ff), ff["feedforward"])
     law, _ = law_from_config(ctl)
     driver = DriverStep.from_config(drv)   # the driver node's step: its law, then the electrical drive
     Ts = sim["Ts"]
@@ -122,7 +122,7 @@ def flex2_twin(nodes: list[NodeSpec]):
         x_ref, rate = reference(ref["reference"], m.t_ns * 1e-9, ref["set_point"])
         references.append(x_ref)
         fb = law.law(x_ref, rate) if ctl["command"] == "policy" else MotorLaw(current=law.current(x, x_ref))
-        current_ff = None if ff is None else feedforward_current(ff_params, ff["feedforward"], x_ref)
+        current_ff = None if feedforward is None else feedforward(x_ref)
         law.integrate(x, x_ref, ctl["Ts"])
         # What reaches the motors: the law, or the armature's mean current with the step's motor velocities.
         return driver.compose(fb, current_ff, x[[5, 7]])[0]

@@ -23,3 +23,21 @@ def feedforward_current(params: fm.Flex2Params, kind: str, x_ref: np.ndarray) ->
     if kind == "physical":
         return G / params.k_t
     raise ValueError(f"feedforward must be one of {FEEDFORWARDS}, got {kind!r}")
+
+
+class LastFeedforward:
+    """`feedforward_current` of one model and kind, kept for the last reference it was asked for: a point
+    reference asks for the same x̃ at every step. What it returns is read-only, since it is handed out again."""
+
+    def __init__(self, params: fm.Flex2Params, kind: str):
+        self._params, self._kind = params, kind
+        self._key: bytes | None = None
+        self._current: np.ndarray | None = None
+
+    def __call__(self, x_ref: np.ndarray) -> np.ndarray:
+        key = x_ref.tobytes()
+        if key != self._key:
+            current = feedforward_current(self._params, self._kind, x_ref)
+            current.setflags(write=False)
+            self._key, self._current = key, current
+        return self._current

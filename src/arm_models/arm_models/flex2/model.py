@@ -16,18 +16,23 @@ Two variants (see docs/flex2-model.md for every deviation from the printed text 
 - ``published``: the text as printed where the published tables need it — P with the printed signs
   (p11 = −m22/d, p12 = −m21/d, p21 = −m12/d, p22 = −m11/d) and the motor row of eqs 2.48/2.49 with −k_s x1
   (resp. −k_s x3), i.e. the motor sees k_s(θM + θ) instead of k_s(θM − θ).
+
+ẋ = f(x, U) itself is written once, on scalars, in `equations.rates`: CPython runs it here and the simulator
+runs it compiled.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields, replace
 from functools import lru_cache
 
 import numpy as np
 
+from arm_models.flex2 import equations
+
 JOINT_NAMES = ("link1", "link2", "motor1", "motor2")  # position = x[0::2], velocity = x[1::2]
 MOTOR_NAMES = ("motor1", "motor2")
 VARIANTS = ("published", "physical")
+JACOBIAN_EPS = 1e-7   # the central differences' relative step
 
 
 @dataclass(frozen=True)
@@ -104,56 +109,23 @@ def derivative(p: Flex2Params, x: np.ndarray, U: np.ndarray) -> np.ndarray:
 def derivative_function(p: Flex2Params):
     """`derivative(p, ·, ·)` as a function of (x, U) alone, with the products of parameters taken once.
 
-    Written on scalars: it runs at every sub-step of every step, where numpy's per-call overhead on
-    2-vectors would dominate. Each constant is the same left-to-right product the equation computes, so the
-    result is the same double as evaluating the equation in full.
+    `equations.rates` on Python floats: it runs at every sub-step of every step, where numpy's per-call
+    overhead on 2-vectors would dominate (the simulator's unlimited laws run its compiled form instead).
     """
-    m22 = p.m2 * p.L2 * p.L2
-    m2L1L2 = p.m2 * p.L1 * p.L2
-    m11_const = (p.m1 + p.m2) * p.L1 * p.L1 + m22
-    m11_cos = 2.0 * p.m2 * p.L1 * p.L2
-    g2_sin = -p.m2 * p.g * p.L2
-    g1_sin = -(p.m1 + p.m2) * p.g * p.L1
-    published = p.variant == "published"
-    # The printed motor row reads −k_s x1: the spring term on the motor is k_s(θM + θ), not k_s(θM − θ).
-    link_sign = -1.0 if published else 1.0
-    b_s, k_s, k_a, k_t, b_v, J = p.b_s, p.k_s, p.k_a, p.k_t, p.b_v, p.J
+    c = equations.constants(p).tolist()
+    rates = equations.rates
 
     def f(x: np.ndarray, U: np.ndarray) -> np.ndarray:
-        th1, dth1, th2, dth2, thM1, dthM1, thM2, dthM2 = x.tolist()
-        U1, U2 = np.asarray(U, dtype=float).tolist()
-        # Mass matrix (eq 2.43) and P.
-        c2, s2 = math.cos(th2), math.sin(th2)
-        m12 = m22 + m2L1L2 * c2
-        m11 = m11_const + m11_cos * c2
-        d = m11 * m22 - m12 * m12
-        if published:
-            p11, p12, p21, p22 = -m22 / d, -m12 / d, -m12 / d, -m11 / d
-        else:
-            p11, p12, p21, p22 = m22 / d, -m12 / d, -m12 / d, m11 / d
-        # Spring, friction, Coriolis (h) and gravity (G = ∂V/∂θ, eq 2.40).
-        ts1 = b_s * (dthM1 - dth1) + k_s * (thM1 - th1)
-        ts2 = b_s * (dthM2 - dth2) + k_s * (thM2 - th2)
-        a = m2L1L2 * s2
-        h1, h2 = -a * (2.0 * dth1 * dth2 + dth2 * dth2), a * dth1 * dth1
-        G2 = g2_sin * math.sin(th1 + th2)
-        G1 = g1_sin * math.sin(th1) + G2
-        r1 = ts1 - k_a * dth1 - h1 - G1
-        r2 = ts2 - k_a * dth2 - h2 - G2
-        ms1 = b_s * (dthM1 - dth1) + k_s * (thM1 - link_sign * th1)
-        ms2 = b_s * (dthM2 - dth2) + k_s * (thM2 - link_sign * th2)
-        return np.array([dth1, p11 * r1 + p12 * r2, dth2, p21 * r1 + p22 * r2,
-                         dthM1, (k_t * U1 - b_v * dthM1 - ms1) / J,
-                         dthM2, (k_t * U2 - b_v * dthM2 - ms2) / J])
+        return rates(c, x.tolist(), np.asarray(U, dtype=float).tolist())
 
     return f
 
 
-def jacobian(p: Flex2Params, x: np.ndarray, eps: float = 1e-7) -> np.ndarray:
+def jacobian(p: Flex2Params, x: np.ndarray, eps: float = JACOBIAN_EPS) -> np.ndarray:
     """∂f/∂x at (x, U = 0) by central differences (f is affine in U, so B is exact apart).
 
     Column j is (f(x + δ_j e_j) − f(x − δ_j e_j)) / (2 δ_j), δ_j = eps·max(1, |x_j|); the 16 shifted states are
-    built as two arrays at once (the simulator refreshes this Jacobian often in a transient).
+    built as two arrays at once. The simulator runs the same scheme compiled (`equations.jacobian`).
     """
     f = derivative_function(p)
     U0 = np.zeros(2)

@@ -1,11 +1,15 @@
 """flex2 as the simulator runs it: the model of `arm_models.flex2.model` and its stiff exponential stepper."""
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
+from arm_common.motor_law import MotorLaw
 from arm_common.parameters import Param
-from arm_models.flex2.model import (JOINT_NAMES, MOTOR_NAMES, Flex2Params, derivative_function, input_matrix,
-                                    jacobian)
+from arm_models.flex2 import equations
+from arm_models.flex2.model import (JACOBIAN_EPS, JOINT_NAMES, MOTOR_NAMES, Flex2Params, derivative_function,
+                                    input_matrix)
 from arm_models.flex2.parameters import FLEX2_MODEL_PARAMETERS
 from arm_sim.stiff_step import ExponentialStepper
 
@@ -25,9 +29,21 @@ class Flex2Plant:
     def __init__(self, params: Flex2Params, period: float, substeps: int):
         self.params = params
         self.period = period
-        self.stepper = ExponentialStepper(derivative_function(params),
-                                          lambda x: jacobian(params, x), input_matrix(params),
-                                          period, substeps)
+        self.stepper = self._stepper(substeps)
+        # The compiled code loads from numba's cache (or compiles: seconds, on a cold cache) at its first call:
+        # a throwaway stepper makes those calls now, for each kind of law, rather than a run's first steps.
+        scratch, zero = self._stepper(substeps), np.zeros(8)
+        for law in (MotorLaw(current=np.zeros(2)),
+                    MotorLaw(current=np.zeros(2), gain=np.zeros((2, 8)), reference=zero, reference_rate=zero),
+                    MotorLaw(current=np.zeros(2), gain=np.zeros((2, 8)), reference=zero, reference_rate=zero + 1)):
+            scratch.step(zero, law)
+
+    def _stepper(self, substeps: int) -> ExponentialStepper:
+        from arm_sim.flex2 import kernel   # numba's import (~0.3 s) where a plant runs, not where its schema is read
+        c = equations.constants(self.params)
+        return ExponentialStepper(derivative_function(self.params), lambda x: kernel.jacobian(c, x, JACOBIAN_EPS),
+                                  input_matrix(self.params), self.period, substeps,
+                                  kernel=partial(kernel.substeps, c))
 
     def initial_state(self) -> np.ndarray:
         return np.zeros(8)  # Table 2: x(0) = 0
