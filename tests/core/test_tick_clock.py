@@ -19,7 +19,7 @@ def test_it_ticks_at_the_deadlines_it_is_given_until_told_none():
             return None
         return deadlines[len(ticks)]
 
-    clock = TickClock(on_tick)
+    clock = TickClock(on_tick, 0.01)
     clock.start(deadlines[0])
     assert done.wait(2.0)
     clock.stop()
@@ -27,28 +27,44 @@ def test_it_ticks_at_the_deadlines_it_is_given_until_told_none():
     assert all(t >= d for t, d in zip(ticks, deadlines))   # never early
 
 
-def test_a_deadline_already_past_is_ticked_at_once():
-    ticks = []
-    clock = TickClock(lambda: ticks.append(time.monotonic()) and None)
-    before = time.monotonic()
-    clock.start(before - 1.0)
+def test_an_overrun_skips_the_missed_ticks_to_the_next_deadline_ahead_on_the_grid():
+    period, ticks, done = 0.02, [], threading.Event()
+    start = time.monotonic()
+
+    def on_tick():
+        ticks.append(time.monotonic())
+        if len(ticks) == 1:
+            time.sleep(2.5 * period)       # an overrun: the deadlines start + 2p and start + 3p pass meanwhile
+            return start + 2 * period
+        done.set()
+        return None
+
+    clock = TickClock(on_tick, period)
+    clock.start(start + period)
+    assert done.wait(2.0)
     clock.stop()
-    assert len(ticks) == 1 and ticks[0] - before < 0.5
+    assert len(ticks) == 2
+    # Not at once (catching up), but at start + 4p: the first deadline of the grid still ahead.
+    assert ticks[1] >= start + 4 * period and ticks[1] - ticks[0] >= 2.5 * period
 
 
 def test_what_a_tick_raises_is_kept_for_the_executor_thread():
     def on_tick():
         raise ZeroDivisionError("in the tick")
-    clock = TickClock(on_tick)
-    clock.start(time.monotonic())
-    clock.stop()
+    clock = TickClock(on_tick, 0.01)
+    clock.start(time.monotonic() + 0.01)
+    deadline = time.monotonic() + 2.0
+    while clock.running and time.monotonic() < deadline:   # the failed tick ends the thread by itself
+        time.sleep(0.005)
     assert isinstance(clock.failure, ZeroDivisionError) and not clock.running
+    clock.stop()
 
 
 def test_the_switch_interval_is_shortened_while_it_runs_and_restored_after():
     before = sys.getswitchinterval()
     release = threading.Event()
-    clock = TickClock(lambda: None if release.wait(2.0) else None, switch_interval_s=switch_interval_for(1e-3))
+    clock = TickClock(lambda: None if release.wait(2.0) else None, 0.01,
+                      switch_interval_s=switch_interval_for(1e-3))
     clock.start(time.monotonic())
     assert abs(sys.getswitchinterval() - 1e-4) < 1e-9
     release.set()

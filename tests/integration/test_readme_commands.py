@@ -120,7 +120,8 @@ def _sweeps(commands: list[str]) -> list[str]:
 FIRST = "./arm run flex2-point"
 # The other blocks whose runs CI runs (the electrical block's sweep, the rrr block's, are the slow test's).
 CI_BLOCKS = ("./arm run flex2-point --set controller=pd", "./arm run flex2-point --set command=zoh --set gains=dlqr",
-             "./arm run flex2-point --set clock=realtime", "./arm run rrr-square --set case=1a")
+             "./arm run flex2-point --set clock=realtime", "./arm run flex2-point --set realtime_priority=80",
+             "./arm run rrr-square --set case=1a")
 
 
 def test_every_bash_block_of_the_readme_has_a_test():

@@ -131,7 +131,7 @@ class SimNode(LockstepNode):
         if not c["realtime_thread"]:
             self.tick_timer = self.create_timer(c["Ts"], self.on_timer_tick)
             return
-        self.tick_clock = TickClock(self.tick, c["realtime_priority"], c["realtime_cpu"],
+        self.tick_clock = TickClock(self.tick, c["Ts"], c["realtime_priority"], c["realtime_cpu"],
                                     switch_interval_for(c["Ts"]), on_refused=self.get_logger().warning)
         self.tick_clock.start(now + c["Ts"])
 
@@ -171,6 +171,11 @@ class SimNode(LockstepNode):
             self.finish(*self.tick_end)
         else:
             self.supervisor.close_after(self.tick_ended_at, max(0.05, 5 * self.cfg["Ts"]))
+
+    def close(self, ack_timeout_s: float = 3.0) -> None:
+        if self.tick_clock is not None:   # a signal stopped the run: no tick publishes on a closing node
+            self.tick_clock.stop()
+        super().close(ack_timeout_s)
 
     def exit_code_when_stopped(self) -> int:
         return self.exit_code if self.done else 130   # stopped before the run ended: it did not complete

@@ -45,13 +45,15 @@ class TickClock:
     """Calls `on_tick()` at each deadline it returns, until it returns None or `stop()` is called.
 
     `on_tick` runs on this thread: it must take its own lock against the executor's callbacks. A deadline
-    already past is not slept for (a late loop catches up), as the sim's clock counts from the run's start.
+    already past when the tick is over is an overrun: the ticks it missed are skipped, to the next deadline
+    `period` apart that is still ahead, as an rcl timer skips them. Catching up instead would run tick after
+    tick and starve the executor thread of the GIL (its commands then never arrive: seen in one process).
     """
 
-    def __init__(self, on_tick: Callable[[], float | None], priority: int = 0, cpu: int = -1,
+    def __init__(self, on_tick: Callable[[], float | None], period: float, priority: int = 0, cpu: int = -1,
                  switch_interval_s: float = DEFAULT_SWITCH_INTERVAL_S,
                  on_refused: Callable[[str], None] = lambda text: None):
-        self._on_tick, self._priority, self._cpu = on_tick, priority, cpu
+        self._on_tick, self._period, self._priority, self._cpu = on_tick, period, priority, cpu
         self._switch_interval_s, self._on_refused = switch_interval_s, on_refused
         self._stopped = threading.Event()
         self._thread: threading.Thread | None = None
@@ -78,9 +80,10 @@ class TickClock:
             self._on_refused(sentence)
         try:
             while deadline is not None and not self._stopped.is_set():
-                delay = deadline - time.monotonic()
-                if delay > 0:
-                    time.sleep(delay)   # CPython ≥ 3.11 sleeps with clock_nanosleep on the monotonic clock
+                late = time.monotonic() - deadline
+                if late >= 0:
+                    deadline += (late // self._period + 1) * self._period
+                time.sleep(max(0.0, deadline - time.monotonic()))   # CPython ≥ 3.11: clock_nanosleep
                 if self._stopped.is_set():
                     return
                 deadline = self._on_tick()
