@@ -19,7 +19,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from arm_bringup.bench import REALTIME_MEASURES, REALTIME_SETTINGS, arm_run, last_line, realtime_figures
+from arm_bringup.bench import REALTIME_MEASURES, realtime_run
 
 TIMER = {"realtime_thread": "false", "realtime_gc": "normal"}
 THREAD = {"realtime_thread": "true", "realtime_gc": "normal"}
@@ -38,14 +38,11 @@ IN_TIME = 0.99
 
 
 def one_run(out: Path, settings: dict) -> dict:
-    proc = arm_run(out, {**REALTIME_SETTINGS, **settings})
-    try:
-        report = json.loads((out / "report.json").read_text())
-    except (OSError, ValueError):
-        return {"exit_code": proc.returncode, "error": last_line(proc)}
-    figures = realtime_figures(report["realtime"])
-    figures["in_time"] = (figures["on_time"] + figures["late"]) / figures["steps"]
-    return {"exit_code": proc.returncode, **figures}
+    """`arm bench`'s real-time run with `settings`, and the share of its commands in time."""
+    figures = realtime_run(out, settings)
+    if "error" not in figures:
+        figures["in_time"] = (figures["on_time"] + figures["late"]) / figures["steps"]
+    return figures
 
 
 def measures(layout: str, seconds: float, rounds: int, Ts: float, tmp: Path) -> dict:

@@ -70,9 +70,10 @@ LOOP_APART = "sim+current_driver+lqr_pid+feedforward+reference"
 REALTIME_LAYOUTS = LAYOUTS + (LOOP_APART,)
 
 
-def realtime_run(out: Path, seconds: float, layout: str) -> dict:
-    """One real-time run of `seconds` in `layout`: the counts of its commands and its tick timing."""
-    proc = arm_run(out, {**REALTIME_SETTINGS, **REALTIME_MEASURES, "duration": seconds, "layout": layout})
+def realtime_run(out: Path, settings: dict) -> dict:
+    """One real-time run of the sampled loop with `settings` on top: the counts of its commands and its tick
+    timing, or its exit code and last line where it wrote no report."""
+    proc = arm_run(out, {**REALTIME_SETTINGS, **settings})
     try:
         report = json.loads((out / "report.json").read_text())
     except (OSError, ValueError):
@@ -140,7 +141,8 @@ def bench(duration: float, repeat: int, controller: str, ceiling_seconds: float,
         realtime = {}
         for i, layout in enumerate(REALTIME_LAYOUTS if realtime_seconds > 0 else ()):
             say(f"a {realtime_seconds:g} s real-time run at Ts = 1 ms, {layout} layout...")
-            realtime[layout] = realtime_run(Path(tmp) / f"realtime_{i}", realtime_seconds, layout)
+            realtime[layout] = realtime_run(Path(tmp) / f"realtime_{i}", {**REALTIME_MEASURES, "layout": layout,
+                                                                         "duration": realtime_seconds})
         errors = [json.loads((Path(tmp) / f"{layout}0" / "report.json").read_text())["errors"] for layout in LAYOUTS]
     med = statistics.median
     floor_steps_per_s = med(flo)
