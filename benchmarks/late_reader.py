@@ -86,23 +86,23 @@ class LateReader:
                 "stamp_steps_ns": sorted(steps), "first_stamp_ns": stamps[0] if stamps else None}
 
 
-def sim_step(work: Path) -> int:
-    """The last step the sim's progress line announced (its log in the run's work folder)."""
+def sim_step(work: Path, layout: str = "distributed") -> int:
+    """The last step the sim's progress line announced (the log of its process in the run's work folder)."""
     try:
-        lines = (work / "logs" / "sim.log").read_text().splitlines()
+        lines = (work / "logs" / ("sim.log" if layout == "distributed" else f"{layout}.log")).read_text().splitlines()
     except OSError:
         return 0
     hits = [line for line in lines if line.startswith("progress")]
     return int(hits[-1].split()[1].split("/")[0]) if hits else 0
 
 
-def start_run(out: Path, domain: int, duration: float) -> subprocess.Popen:
+def start_run(out: Path, domain: int, duration: float, layout: str = "distributed") -> subprocess.Popen:
     """`arm run` in `domain`; its output goes to <out>.log (a pipe nobody reads would stall it)."""
     env = {**os.environ, "ARM_ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out.parent / f"{out.name}.log", "w") as log:
         return subprocess.Popen([sys.executable, "-m", "arm_bringup.cli", "run", "flex2-point", "--no-plots",
-                                 "--set", f"duration={duration}", "--out", str(out)],
+                                 "--set", f"duration={duration}", "--set", f"layout={layout}", "--out", str(out)],
                                 cwd=REPO, env=env, stdout=log, stderr=subprocess.STDOUT)
 
 
@@ -111,13 +111,13 @@ def run_output(out: Path) -> str:
 
 
 def join_late(out: Path, domain: int, duration: float, after_steps: int, listen_s: float,
-              topic: str = "/joint_states") -> tuple[dict, subprocess.Popen]:
-    """Start a run, join it with a LateReader once the sim is past `after_steps`, listen, then wait for the
-    run's end. Returns (what the reader got, the finished run)."""
-    run = start_run(out, domain, duration)
+              topic: str = "/joint_states", layout: str = "distributed") -> tuple[dict, subprocess.Popen]:
+    """Start a run (`layout`: distributed or composed), join it with a LateReader once the sim is past
+    `after_steps`, listen, then wait for the run's end. Returns (what the reader got, the finished run)."""
+    run = start_run(out, domain, duration, layout)
     work = out.parent / f".{out.name}.run"
     try:
-        while sim_step(work) < after_steps:
+        while sim_step(work, layout) < after_steps:
             if run.poll() is not None:
                 raise RuntimeError(f"the run ended (exit {run.returncode}) before step {after_steps}:\n"
                                    f"{run_output(out)}")

@@ -25,3 +25,14 @@ def test_a_late_reader_with_echos_qos_gets_the_live_stream_and_loses_nothing(tmp
     # does; it is never handed old ones).
     assert min(got["stamp_steps_ns"]) > 0, got
     assert got["first_stamp_ns"] >= 1500 * 1_000_000, got   # not step 0's history: the present
+
+
+def test_a_reader_outside_a_container_gets_the_topics_its_nodes_pass_in_process(tmp_path, run_domain):
+    # Composed, /joint_states reaches the controllers, the driver and the recorder in-process
+    # (arm_common.intra_process); a reader outside the container still gets it over DDS once it matches.
+    late = late_reader_module()
+    got, run = late.join_late(tmp_path / "run", run_domain, duration=4.0, after_steps=1500, listen_s=1.5,
+                              layout="composed")
+    assert run.returncode == 0, late.run_output(tmp_path / "run")
+    assert got["messages"] > 0 and got["lost_events"] == 0, got
+    assert min(got["stamp_steps_ns"]) > 0 and got["first_stamp_ns"] >= 1500 * 1_000_000, got

@@ -1,8 +1,10 @@
 """`composed`: a container process, several nodes of a run as separate rclpy nodes on one EventsExecutor.
 
-Same nodes, parameter files, topics and recording as a process per node; only the process boundary goes
-(messages still pass through the middleware). Each node is built by the `node_factory` of the console
-script `ros2 run <package> <executable>` would start (`arm_common.system.node_factory`).
+Same nodes, parameter files, topics and recording as a process per node; only the process boundary goes.
+The per-step topics between the container's own nodes are delivered in-process (`arm_common.intra_process`,
+as a ROS 2 component container with intra-process communication), and still published on DDS for every
+reader outside it. Each node is built by the `node_factory` of the console script `ros2 run <package>
+<executable>` would start (`arm_common.system.node_factory`).
 
     composed --manifest nodes.json     (written by the launcher: [{package, executable, name, params}])
 
@@ -29,7 +31,7 @@ import rclpy.experimental
 import rclpy.signals
 from rclpy.task import Future
 
-from arm_common import dds_profile
+from arm_common import dds_profile, intra_process
 from arm_common.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_NODE_FAILED, EXIT_RECORDING
 from arm_common.node_runtime import SPIN_TIMEOUT_S, NodeStartError
 from arm_common.system import node_factory
@@ -71,22 +73,29 @@ class Signals:
             executor.spin_until_future_complete(until, timeout_sec=SPIN_TIMEOUT_S)
 
 
-def _drain(executor, nodes: dict, signals: Signals) -> None:
+def _remove(executor, local: intra_process.IntraProcess, node) -> None:
+    local.disconnect(node)
+    executor.remove_node(node)
+    node.destroy_node()
+
+
+def _drain(executor, local: intra_process.IntraProcess, nodes: dict, signals: Signals) -> None:
     """Spin until the recorder has closed the bag. On a signal its neighbours stop first, as their processes
     would (a sim still stepping would keep the topics busy), and the recorder drains what it has."""
     recorder = nodes["recorder"]
     if not signals:
         signals.spin_until(executor, recorder.finished)
+        local.raise_failure()
     if signals and not recorder.done:
         for name in [n for n in nodes if n != "recorder"]:
             node = nodes.pop(name)
             if node.done:
                 node.close()
-            executor.remove_node(node)
-            node.destroy_node()
+            _remove(executor, local, node)
         recorder.on_signal()
     while rclpy.ok() and not recorder.done:
         executor.spin_until_future_complete(recorder.finished, timeout_sec=SPIN_TIMEOUT_S)
+        local.raise_failure()
 
 
 def failed_node(err: BaseException, nodes: dict) -> str:
@@ -102,20 +111,22 @@ def run(manifest: list[dict]) -> int:
     dds_profile.use_fast_announcements()
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     executor = rclpy.experimental.EventsExecutor()
+    local = intra_process.install(executor)
     nodes = {}
     signals = Signals()
     try:
         for entry in manifest:
             nodes[entry["name"]] = build_node(entry, alone=len(manifest) == 1)
             executor.add_node(nodes[entry["name"]])
+        local.connect()
         for node in nodes.values():
             node.on_built()
         sim, recorder = nodes.get("sim"), nodes.get("recorder")
-        ended = Future()   # the sim's end of run, or the recorder's end before it (the recording failed)
-        for node in (sim, recorder):
-            if node is not None:
-                node.finished.add_done_callback(lambda _: ended.done() or ended.set_result(None))
+        ended = Future()   # the sim's end of run, the recorder's end before it (the recording failed), a failure
+        for done in [node.finished for node in (sim, recorder) if node is not None] + [local.failed]:
+            done.add_done_callback(lambda _: ended.done() or ended.set_result(None))
         signals.spin_until(executor, ended)
+        local.raise_failure()
         if sim is not None and recorder is not None and recorder.done and not sim.done:
             # A full disk: the run can no longer be recorded, so it ends here, as the launcher ends a run whose
             # recorder's own process failed. The sim stops without its final status.
@@ -124,7 +135,7 @@ def run(manifest: list[dict]) -> int:
             return recorder.exit_code
         code = (sim.exit_code if sim.done else EXIT_INTERRUPTED) if sim is not None else 0
         if recorder is not None:
-            _drain(executor, nodes, signals)
+            _drain(executor, local, nodes, signals)
             if sim is None or (code == 0 and recorder.exit_code == EXIT_RECORDING):
                 code = recorder.exit_code   # a recording fault (a full disk, lost messages) is the run's too
         return code
@@ -137,19 +148,17 @@ def run(manifest: list[dict]) -> int:
         print(f"error: node '{culprit}' raised {type(err).__name__} in a callback: {err}; its neighbours "
               "stop, the recorder closes the bag", file=sys.stderr, flush=True)
         if (broken := nodes.pop(culprit, None)) is not None:   # it is in no state to close, nor to go on
-            executor.remove_node(broken)
-            broken.destroy_node()
+            _remove(executor, local, broken)
         if "recorder" in nodes and culprit != "recorder":
             signals.seen.append(signal.SIGTERM)   # as if the launcher had stopped the container
-            _drain(executor, nodes, signals)
+            _drain(executor, local, nodes, signals)
         return EXIT_NODE_FAILED
     finally:
         for node in nodes.values():
             # As in a process of its own; the recorder always closes its bag.
             if node.done or node is nodes.get("recorder"):
                 node.close()
-            executor.remove_node(node)
-            node.destroy_node()
+            _remove(executor, local, node)
         executor.shutdown()
         rclpy.try_shutdown()
         rclpy.get_default_context().destroy()    # the DDS participant goes now: its peers see it leave

@@ -25,7 +25,7 @@ from rclpy.parameter import Parameter
 from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from arm_common import cdr, dds_profile, run_description
+from arm_common import cdr, dds_profile, intra_process, run_description
 from arm_common.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED
 from arm_common.lockstep import StepResponder
 from arm_common.parameters import Counters, Param, ParameterError, check_change, validate
@@ -107,6 +107,8 @@ def set_stamp(header, t_ns: int) -> None:
 class LockstepNode(Node):
     """A node that may finish by itself (`self.done = True`) and keeps an exit code."""
 
+    intra_process = None   # rclpy's own endpoints (/rosout, /parameter_events) are made before it is set
+
     def __init__(self, name: str, **node_options):
         # node_options: e.g. cli_args=["--ros-args", "--params-file", f] when composed in one process.
         super().__init__(name, automatically_declare_parameters_from_overrides=False, **node_options)
@@ -116,6 +118,32 @@ class LockstepNode(Node):
         self.pending_parameters: dict = {}   # live changes accepted, to take effect at the next step
         self._ready_pub = None        # /arm/ready, once the node has announced itself
         self._announced_values = None
+        self.intra_process = intra_process.current()   # in a container: its per-step topics stay in-process
+        self.local_subscriptions: list[intra_process.LocalSubscription] = []
+
+    # -- endpoints: in a container, the per-step topics are delivered in-process (arm_common.intra_process) --
+    def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
+        publisher = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
+        if self.intra_process is not None and intra_process.routes_locally(publisher.qos_profile):
+            self.intra_process.add_publisher(publisher)
+        return publisher
+
+    def create_subscription(self, msg_type, topic, callback, qos_profile, *, raw: bool = False, **kwargs):
+        if self.intra_process is None or not intra_process.routes_locally(qos_profile, raw):
+            return self.create_dds_subscription(msg_type, topic, callback, qos_profile, raw=raw, **kwargs)
+        reader = self.intra_process.add_subscription(self, topic, callback, (msg_type, topic, callback, qos_profile),
+                                                     {"raw": raw, **kwargs})
+        self.local_subscriptions.append(reader)
+        return reader
+
+    def matched_readers(self, publisher) -> int:
+        """The readers `publisher` reaches: those DDS matched, and this container's own."""
+        local = self.intra_process.local_readers(publisher.topic_name) if self.intra_process is not None else 0
+        return publisher.get_subscription_count() + local
+
+    def create_dds_subscription(self, *args, **kwargs):
+        """rclpy's own subscription (a reader the container does not route in-process)."""
+        return super().create_subscription(*args, **kwargs)
 
     # -- the node's description and its live parameters (arm_common.run_description) -------------------
     def describe(self, schema: tuple[Param, ...], values: dict) -> None:
@@ -178,10 +206,11 @@ class LockstepNode(Node):
             for e in endpoints:
                 counts[e.topic_name] = counts.get(e.topic_name, 0) + matches(e)
             return counts
-        readers = per_topic(self.publishers, lambda pub: pub.get_subscription_count())
-        writers = per_topic(self.subscriptions, lambda sub: sub.get_publisher_count())
+        readers = per_topic(self.publishers, self.matched_readers)
+        subscriptions = [*self.subscriptions, *(s for s in self.local_subscriptions if s.dds is None)]
+        writers = per_topic(subscriptions, lambda sub: sub.get_publisher_count())
         return {PUBLISHES_KEY: publishes_value(p.topic_name for p in self.publishers),
-                SUBSCRIBES_KEY: subscribes_value(s.topic_name for s in self.subscriptions),
+                SUBSCRIBES_KEY: subscribes_value(s.topic_name for s in subscriptions),
                 MATCHED_KEY: matched_value(readers), MATCHED_WRITERS_KEY: matched_value(writers)}
 
     def _announce_matches(self, force: bool = False) -> None:

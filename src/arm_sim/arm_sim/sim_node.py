@@ -72,7 +72,7 @@ class SimNode(LockstepNode):
         if self.supervisor.progress_due(now):
             print(f"progress {self.loop.k}/{self.loop.n_steps}", flush=True)
         action = self.supervisor.poll(now, lambda: self.supervisor.loop_ready(
-            self.count_publishers(self.supervisor.command_topic), self.state_pub.get_subscription_count(),
+            self.count_publishers(self.supervisor.command_topic), self.matched_readers(self.state_pub),
             (self.get_name(), self.own_announcement())))
         self.loop.counts["retransmits"] += action == sv.RETRANSMIT
         if action == sv.START:   # the launcher reads this line: start-up is over, stepping begins

@@ -1,0 +1,166 @@
+"""In-process delivery of the per-step topics between the nodes of one container, as rclcpp's intra-process
+communication does for a component container.
+
+rclpy has none: two nodes in one process still meet through DDS, and every per-step message then costs its
+publish into a reader's history, the executor's event, a take and a copy to Python, once per reader in the
+process. A container (arm_bringup.composed) makes one `IntraProcess` before it builds its nodes. A
+`LockstepNode` then hands it every publisher and raw reader of a per-step topic (volatile QoS); once all nodes
+are built, `connect()` routes each reader of a topic that a node of this process publishes to that publisher
+directly, and gives the other readers their DDS subscription. A local message is the very bytes the publisher
+was given, delivered as an executor task, in order, on the executor's thread (a publish from the sim's clock
+thread too). A message goes to DDS as well whenever a reader outside the process has matched (another
+container, `ros2 topic echo`, `arm watch`): the topics are volatile, so that reader misses nothing it would
+have had.
+
+A reader routed here reads that topic only from this process's publishers: a run has one publisher per
+per-step topic, so a container that holds it holds the only one.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Callable
+
+from rclpy.qos import DurabilityPolicy
+from rclpy.serialization import serialize_message
+from rclpy.task import Future
+
+_current: "IntraProcess | None" = None
+# How long one executor task delivers before it hands the executor back (its timers, DDS, signals): a lockstep
+# loop inside one process never runs out of messages.
+DRAIN_BUDGET_S = 0.002
+
+
+def current() -> "IntraProcess | None":
+    """The container's delivery, or None in a process of one node."""
+    return _current
+
+
+def routes_locally(qos, raw: bool = True) -> bool:
+    """A per-step topic's endpoint (volatile; the latched and status topics stay on DDS), read as bytes."""
+    return raw and qos.durability == DurabilityPolicy.VOLATILE
+
+
+@dataclass(eq=False)
+class LocalSubscription:
+    """A node's reader of a per-step topic in a container: routed here, or to DDS, at `connect()`."""
+    node: object
+    topic_name: str
+    callback: Callable[[bytes], None]
+    dds_arguments: tuple
+    dds_keywords: dict
+    local_writers: int = 0       # the publishers of this process it reads (0: it reads from DDS)
+    dds: object = None           # its DDS subscription when no publisher of the topic is in this process
+    live: bool = True
+
+    def get_publisher_count(self) -> int:
+        return self.local_writers if self.dds is None else self.dds.get_publisher_count()
+
+
+@dataclass(eq=False)
+class _Topic:
+    publishers: list = field(default_factory=list)
+    readers: list = field(default_factory=list)
+
+
+class IntraProcess:
+    """The per-step topics of one container's nodes. Messages wait in one queue, in publish order, and an
+    executor task delivers them (a task per message would cost more than DDS: rclpy's tasks are Python
+    futures). A callback that raises is held in `failure` (an executor task must not raise: rclpy 7.1.6's
+    EventsExecutor dies of it) and completes `failed`; the container raises it again as its own
+    (`raise_failure`)."""
+
+    def __init__(self, executor):
+        self.executor = executor
+        self.topics: dict[str, _Topic] = {}
+        self.pending: list[LocalSubscription] = []
+        self.failure: BaseException | None = None
+        self.failed = Future()
+        self._queue: deque = deque()
+        self._lock = threading.Lock()   # the sim's clock thread publishes too
+        self._scheduled = False         # a delivery task is queued or running
+
+    def topic(self, name: str) -> _Topic:
+        return self.topics.setdefault(name, _Topic())
+
+    def add_publisher(self, publisher) -> None:
+        """Deliver what `publisher` sends to this process's readers of its topic too."""
+        topic = self.topic(publisher.topic_name)
+        topic.publishers.append(publisher)
+        readers, to_dds = topic.readers, publisher.publish   # readers: filled at connect()
+
+        def publish(msg) -> None:
+            if readers:
+                self._enqueue(readers, msg if isinstance(msg, bytes) else serialize_message(msg))
+            if publisher.get_subscription_count():   # a reader outside: volatile, so none missed before it matched
+                to_dds(msg)
+        publisher.publish = publish
+
+    def add_subscription(self, node, topic: str, callback, dds_arguments: tuple, dds_keywords: dict):
+        """A reader whose route is decided at `connect()`; the arguments create its DDS subscription."""
+        reader = LocalSubscription(node, topic, callback, dds_arguments, dds_keywords)
+        self.pending.append(reader)
+        return reader
+
+    def connect(self) -> None:
+        """Once every node is built: route each pending reader locally or to DDS."""
+        for reader in self.pending:
+            topic = self.topic(reader.topic_name)
+            if topic.publishers:
+                reader.local_writers = len(topic.publishers)
+                topic.readers.append(reader)
+            else:
+                reader.dds = reader.node.create_dds_subscription(*reader.dds_arguments, **reader.dds_keywords)
+        self.pending.clear()
+
+    def local_readers(self, topic: str) -> int:
+        return len(self.topics[topic].readers) if topic in self.topics else 0
+
+    def disconnect(self, node) -> None:
+        """A node leaves the process (destroyed): nothing more is delivered to it."""
+        for topic in self.topics.values():
+            for reader in [r for r in topic.readers if r.node is node]:
+                reader.live = False
+                topic.readers.remove(reader)
+
+    def _enqueue(self, readers: list, data: bytes) -> None:
+        with self._lock:
+            self._queue.extend((reader, data) for reader in readers)
+            if self._scheduled:
+                return
+            self._scheduled = True
+        self.executor.create_task(self._drain)
+
+    def _drain(self) -> None:
+        deadline = time.perf_counter() + DRAIN_BUDGET_S
+        while True:
+            with self._lock:
+                if not self._queue:
+                    self._scheduled = False
+                    return
+                reader, data = self._queue.popleft()
+            if reader.live and self.failure is None:
+                try:
+                    reader.callback(data)
+                except BaseException as err:   # noqa: BLE001 - raised again by the container, on its thread
+                    self.failure = err
+                    if not self.failed.done():
+                        self.failed.set_result(None)
+            if time.perf_counter() > deadline:
+                self.executor.create_task(self._drain)   # still scheduled: the rest waits its turn
+                return
+
+    def raise_failure(self) -> None:
+        """Raise the failure of a callback here (once): the container handles it as its own."""
+        err, self.failure = self.failure, None
+        if err is not None:
+            raise err
+
+
+def install(executor) -> IntraProcess:
+    """This process is a container: its nodes built from now on deliver their per-step topics in-process."""
+    global _current
+    _current = IntraProcess(executor)
+    return _current
