@@ -72,7 +72,9 @@ def test_only_volatile_raw_endpoints_are_routed_in_process():
     assert not intra_process.routes_locally(QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
 
 
-def test_a_reader_of_a_topic_published_here_gets_its_bytes_in_order_and_dds_only_an_outside_reader(bus):
+def test_a_reader_of_a_topic_published_here_gets_its_bytes_in_order_and_dds_only_an_outside_reader(
+        bus, monkeypatch):
+    monkeypatch.setattr(intra_process, "OUTSIDE_POLL_S", 0.0)   # DDS's matches asked at every publish
     pub, node, got = Publisher("/joint_states"), Node(), []
     bus.add_publisher(pub)
     sub = reader(bus, node, "/joint_states", got)
@@ -155,3 +157,46 @@ def test_the_delivery_hands_the_executor_back_after_its_budget(bus, monkeypatch)
     assert got == [b"\x00", b"\x01", b"\x02"]
     pub.publish(b"again")                        # the queue ran dry: the next message schedules a task
     assert len(bus.executor.tasks) == 1
+
+
+def test_dds_is_asked_for_readers_outside_at_the_first_publish_and_then_at_most_every_poll(bus, monkeypatch):
+    asked = []
+    pub = Publisher("/clock", outside_readers=1)
+    pub.get_subscription_count = lambda: asked.append(1) or 1
+    now = [100.0]
+    monkeypatch.setattr(intra_process.time, "monotonic", lambda: now[0])
+    bus.add_publisher(pub)
+    bus.connect()
+    pub.publish(b"a")
+    pub.publish(b"b")
+    now[0] += 1.5 * intra_process.OUTSIDE_POLL_S
+    pub.publish(b"c")
+    assert len(asked) == 2 and pub.sent_to_dds == [b"a", b"b", b"c"]
+
+
+def test_a_background_reader_is_served_after_the_loops_readers_or_once_its_backlog_is_full(bus, monkeypatch):
+    monkeypatch.setattr(intra_process, "BACKGROUND_BACKLOG", 3)
+    state, command, order = Publisher("/joint_states"), Publisher("/arm/motor_current"), []
+    bus.add_publisher(state)
+    bus.add_publisher(command)
+    bus.add_subscription(Node(), "/joint_states", lambda d: (order.append(("controller", d)), command.publish(d)),
+                         (), {})
+    bus.add_subscription(Node(), "/arm/motor_current", lambda d: order.append(("sim", d)), (), {})
+    for topic in ("/joint_states", "/arm/motor_current"):
+        bus.add_subscription(Node(), topic, lambda d, t=topic: order.append(("recorder " + t, d)), (), {},
+                             background=True)
+    bus.connect()
+    state.publish(b"k")
+    bus.executor.run()
+    # The command reaches the sim before the recorder writes the state it answers.
+    assert order == [("controller", b"k"), ("sim", b"k"), ("recorder /joint_states", b"k"),
+                     ("recorder /arm/motor_current", b"k")]
+    order.clear()
+    for i in range(5):                      # the loop's queue never empty: the backlog bounds the wait
+        state.publish(bytes([i]))
+    bus.executor.run()
+    assert len(order) == 20
+    recorded = [d for who, d in order if who == "recorder /joint_states"]
+    assert recorded == [bytes([i]) for i in range(5)]   # in publish order
+    first_write = next(i for i, (who, _) in enumerate(order) if who.startswith("recorder"))
+    assert first_write < 10                 # without the backlog: only after the 10 loop deliveries

@@ -7,8 +7,8 @@ process. A container (arm_bringup.composed) makes one `IntraProcess` before it b
 `LockstepNode` then hands it every publisher and raw reader of a per-step topic (volatile QoS); once all nodes
 are built, `connect()` routes each reader of a topic that a node of this process publishes to that publisher
 directly, and gives the other readers their DDS subscription. A local message is the very bytes the publisher
-was given, delivered as an executor task, in order, on the executor's thread (a publish from the sim's clock
-thread too). A message goes to DDS as well whenever a reader outside the process has matched (another
+was given, delivered by an executor task, in publish order for each reader, on the executor's thread (a
+publish from the sim's clock thread too). A background reader (the recorder's) is served after the loop's. A message goes to DDS as well whenever a reader outside the process has matched (another
 container, `ros2 topic echo`, `arm watch`): the topics are volatile, so that reader misses nothing it would
 have had.
 
@@ -17,6 +17,7 @@ per-step topic, so a container that holds it holds the only one.
 """
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections import deque
@@ -31,6 +32,14 @@ _current: "IntraProcess | None" = None
 # How long one executor task delivers before it hands the executor back (its timers, DDS, signals): a lockstep
 # loop inside one process never runs out of messages.
 DRAIN_BUDGET_S = 0.002
+# How often a publisher asks DDS whether a reader outside the process has matched (asking costs a few µs, a
+# per-step publish would ask a thousand times a second). A reader that joins a running stack gets the
+# stream this much later; every reader of the run itself has matched before step 0 (arm_common.readiness).
+OUTSIDE_POLL_S = 0.02
+# A background reader (the recorder: it takes what the loop has sent) is served once the loop's own messages
+# are delivered, or when this many wait for it: in real time the command then is not queued behind the
+# recording of its step, and in lockstep, where the loop's queue never runs dry, the recording keeps up.
+BACKGROUND_BACKLOG = 64
 
 
 def current() -> "IntraProcess | None":
@@ -51,6 +60,7 @@ class LocalSubscription:
     callback: Callable[[bytes], None]
     dds_arguments: tuple
     dds_keywords: dict
+    background: bool = False     # served after the loop's own readers (intra_process.BACKGROUND_BACKLOG)
     local_writers: int = 0       # the publishers of this process it reads (0: it reads from DDS)
     dds: object = None           # its DDS subscription when no publisher of the topic is in this process
     live: bool = True
@@ -63,6 +73,20 @@ class LocalSubscription:
 class _Topic:
     publishers: list = field(default_factory=list)
     readers: list = field(default_factory=list)
+
+
+class _OutsideReaders:
+    """Whether a publisher has a reader outside the process, asked of DDS at most every OUTSIDE_POLL_S (and
+    at its first publish)."""
+
+    def __init__(self, publisher):
+        self.publisher, self.count, self.asked_at = publisher, 0, -math.inf
+
+    def __call__(self) -> bool:
+        now = time.monotonic()
+        if now - self.asked_at >= OUTSIDE_POLL_S:
+            self.count, self.asked_at = self.publisher.get_subscription_count(), now
+        return self.count > 0
 
 
 class IntraProcess:
@@ -79,6 +103,7 @@ class IntraProcess:
         self.failure: BaseException | None = None
         self.failed = Future()
         self._queue: deque = deque()
+        self._background: deque = deque()
         self._lock = threading.Lock()   # the sim's clock thread publishes too
         self._scheduled = False         # a delivery task is queued or running
 
@@ -91,16 +116,19 @@ class IntraProcess:
         topic.publishers.append(publisher)
         readers, to_dds = topic.readers, publisher.publish   # readers: filled at connect()
 
+        outside = _OutsideReaders(publisher)
+
         def publish(msg) -> None:
             if readers:
                 self._enqueue(readers, msg if isinstance(msg, bytes) else serialize_message(msg))
-            if publisher.get_subscription_count():   # a reader outside: volatile, so none missed before it matched
+            if outside():   # volatile topics: a reader outside misses nothing it would have had
                 to_dds(msg)
         publisher.publish = publish
 
-    def add_subscription(self, node, topic: str, callback, dds_arguments: tuple, dds_keywords: dict):
+    def add_subscription(self, node, topic: str, callback, dds_arguments: tuple, dds_keywords: dict,
+                         background: bool = False):
         """A reader whose route is decided at `connect()`; the arguments create its DDS subscription."""
-        reader = LocalSubscription(node, topic, callback, dds_arguments, dds_keywords)
+        reader = LocalSubscription(node, topic, callback, dds_arguments, dds_keywords, background)
         self.pending.append(reader)
         return reader
 
@@ -127,7 +155,8 @@ class IntraProcess:
 
     def _enqueue(self, readers: list, data: bytes) -> None:
         with self._lock:
-            self._queue.extend((reader, data) for reader in readers)
+            for reader in readers:
+                (self._background if reader.background else self._queue).append((reader, data))
             if self._scheduled:
                 return
             self._scheduled = True
@@ -137,10 +166,15 @@ class IntraProcess:
         deadline = time.perf_counter() + DRAIN_BUDGET_S
         while True:
             with self._lock:
-                if not self._queue:
+                if self._queue and len(self._background) < BACKGROUND_BACKLOG:
+                    reader, data = self._queue.popleft()
+                elif self._background:
+                    reader, data = self._background.popleft()
+                elif self._queue:
+                    reader, data = self._queue.popleft()
+                else:
                     self._scheduled = False
                     return
-                reader, data = self._queue.popleft()
             if reader.live and self.failure is None:
                 try:
                     reader.callback(data)

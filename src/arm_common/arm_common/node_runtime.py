@@ -108,6 +108,7 @@ class LockstepNode(Node):
     """A node that may finish by itself (`self.done = True`) and keeps an exit code."""
 
     intra_process = None   # rclpy's own endpoints (/rosout, /parameter_events) are made before it is set
+    background_reader = False   # in a container, its readers are served after the loop's (the recorder)
 
     def __init__(self, name: str, **node_options):
         # node_options: e.g. cli_args=["--ros-args", "--params-file", f] when composed in one process.
@@ -132,7 +133,7 @@ class LockstepNode(Node):
         if self.intra_process is None or not intra_process.routes_locally(qos_profile, raw):
             return self.create_dds_subscription(msg_type, topic, callback, qos_profile, raw=raw, **kwargs)
         reader = self.intra_process.add_subscription(self, topic, callback, (msg_type, topic, callback, qos_profile),
-                                                     {"raw": raw, **kwargs})
+                                                     {"raw": raw, **kwargs}, self.background_reader)
         self.local_subscriptions.append(reader)
         return reader
 

@@ -7,9 +7,10 @@ Jacobian W = ∂F/∂z at the step's start and take `substeps` exponential-Euler
 
 φ1(A) = A⁻¹(e^A − I), φ2(A) = A⁻²(e^A − I − A). The step is exact for a linear plant with a law linear in
 time, whatever the stiffness (the flex2 motor mode sits near −2.5·10⁶ s⁻¹ and the published closed loop near
-−2.8·10⁶ s⁻¹), and the nonlinear residual is re-evaluated at every sub-step. φ1 and φ2 come from one matrix
-exponential of a block matrix and are reused while the Jacobian's operating point stays close (a cache keyed
-on the law's gain and the state's drift, checked at every sub-step), since an expm costs ~20 µs and a step needs microseconds.
+−2.8·10⁶ s⁻¹), and the nonlinear residual is re-evaluated at every sub-step. φ1 and φ2 come from
+`arm_sim.phi` (scaling and squaring, compiled) and are reused while the Jacobian's operating point stays close
+(a cache keyed on the law's gain and the state's drift, checked at every sub-step), since a refresh costs
+~20 µs and a step needs microseconds.
 """
 from __future__ import annotations
 
@@ -17,7 +18,6 @@ import math
 from typing import Callable
 
 import numpy as np
-from scipy.linalg import expm
 
 from arm_common.motor_law import MotorLaw
 
@@ -29,15 +29,14 @@ _largest = np.maximum.reduce
 
 
 def phi_functions(hW: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """φ1(hW), φ2(hW) from expm([[hW, I, 0], [0, 0, I], [0, 0, 0]]) (its top block row), as contiguous
-    copies: the compiled sub-steps hand φ1 to BLAS, which would otherwise take a copy at every product."""
-    n = hW.shape[0]
-    block = np.zeros((3 * n, 3 * n))
-    block[:n, :n] = hW
-    block[:n, n:2 * n] = np.eye(n)
-    block[n:2 * n, 2 * n:] = np.eye(n)
-    E = expm(block)
-    return E[:n, n:2 * n].copy(), E[:n, 2 * n:].copy()
+    """φ1(hW), φ2(hW), as contiguous arrays (the compiled sub-steps hand φ1 to BLAS)."""
+    global _compiled_phi
+    if _compiled_phi is None:   # numba loads at the first refresh, not with this module
+        from arm_sim.phi_compiled import phi_functions as _compiled_phi
+    return _compiled_phi(np.ascontiguousarray(hW, dtype=float))
+
+
+_compiled_phi = None
 
 
 class ExponentialStepper:
@@ -63,6 +62,8 @@ class ExponentialStepper:
         self._cache_key: tuple | None = None
         self._cache_point: np.ndarray | None = None
         self._phi: tuple[np.ndarray, np.ndarray] | None = None
+        self._feedback_key: tuple | None = None
+        self._feedback: np.ndarray | None = None
         self.jacobian_updates = 0
         self._taus = [j * self._h for j in range(substeps)]      # each sub-step's τ
         self._taus_array = np.array(self._taus)
@@ -85,7 +86,9 @@ class ExponentialStepper:
     def _refresh(self, x: np.ndarray, law: MotorLaw, open_inputs: np.ndarray, gain_key: tuple):
         W = self._state_jacobian(x)
         if law.gain is not None:
-            W = W - self._B @ (law.gain * ~open_inputs[:, None])
+            if self._feedback_key != gain_key:   # B K of the closed inputs changes with the law, not the state
+                self._feedback, self._feedback_key = self._B @ (law.gain * ~open_inputs[:, None]), gain_key
+            W = W - self._feedback
         self._phi = phi_functions(self._h * W)
         self._cache_key, self._cache_point = gain_key, x.copy()
         self.jacobian_updates += 1
