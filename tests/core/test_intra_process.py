@@ -110,7 +110,7 @@ def test_a_typed_message_reaches_the_readers_here_as_its_cdr(bus):
     assert deserialize_message(got[0], String).data == "hello"
 
 
-def test_a_callback_that_raises_is_held_for_the_container_and_raised_once(bus):
+def test_a_callback_that_raises_is_held_for_the_container_and_what_was_sent_still_reaches_the_others(bus):
     pub, node, got = Publisher("/clock"), Node(), []
 
     def fails(data):
@@ -121,14 +121,16 @@ def test_a_callback_that_raises_is_held_for_the_container_and_raised_once(bus):
     bus.connect()
     pub.publish(b"a")
     bus.executor.run()           # the task itself does not raise (the EventsExecutor would die of it)
-    assert bus.failed.done() and got == []   # after a failure nothing more is delivered until it is raised
+    assert bus.failed.done() and got == []   # delivery stops at the failure until the container has it
     with pytest.raises(ZeroDivisionError):
         bus.raise_failure()
     bus.raise_failure()          # once
-    bus.disconnect(node)         # the container removes the failed node; the others go on
+    bus.disconnect(node)         # the container removes the failed node before it spins again
+    bus.executor.run()
+    assert got == [b"a"]         # nothing sent before the failure is lost for the others
     pub.publish(b"b")
     bus.executor.run()
-    assert got == [b"b"]
+    assert got == [b"a", b"b"]
 
 
 def test_a_node_that_left_gets_nothing_more_even_what_was_queued_for_it(bus):

@@ -90,7 +90,7 @@ class _OutsideReaders:
 
 
 class IntraProcess:
-    """The per-step topics of one container's nodes. Messages wait in one queue, in publish order, and an
+    """The per-step topics of one container's nodes. Messages wait in a queue, in publish order, and an
     executor task delivers them (a task per message would cost more than DDS: rclpy's tasks are Python
     futures). A callback that raises is held in `failure` (an executor task must not raise: rclpy 7.1.6's
     EventsExecutor dies of it) and completes `failed`; the container raises it again as its own
@@ -175,22 +175,29 @@ class IntraProcess:
                 else:
                     self._scheduled = False
                     return
-            if reader.live and self.failure is None:
+            if reader.live:
                 try:
                     reader.callback(data)
                 except BaseException as err:   # noqa: BLE001 - raised again by the container, on its thread
                     self.failure = err
                     if not self.failed.done():
                         self.failed.set_result(None)
+                    return   # still scheduled: the rest is delivered once the container has removed the node
             if time.perf_counter() > deadline:
                 self.executor.create_task(self._drain)   # still scheduled: the rest waits its turn
                 return
 
     def raise_failure(self) -> None:
-        """Raise the failure of a callback here (once): the container handles it as its own."""
+        """Raise the failure of a callback here (once): the container handles it as its own, and removes the
+        node that failed before it spins again. What is still queued for the others is delivered then."""
         err, self.failure = self.failure, None
-        if err is not None:
-            raise err
+        if err is None:
+            return
+        with self._lock:
+            self._scheduled = bool(self._queue or self._background)
+        if self._scheduled:
+            self.executor.create_task(self._drain)
+        raise err
 
 
 def install(executor) -> IntraProcess:
