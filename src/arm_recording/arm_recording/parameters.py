@@ -23,6 +23,8 @@ RECORDER_PARAMETERS = (
     Param("bag", "str", "", "bag directory to create (its name is the run's name)"),
     Param("topics", "str", ",".join(RUN_TOPICS), "comma-separated topics to record"),
     Param("run_info", "str", "", "JSON file with the run's scenario and resolved parameters"),
-    Param("chunk_size", "int", 64 * 1024, "MCAP chunk size: a killed run loses at most one chunk", "bytes",
+    # 16 KiB: closing a chunk (zstd, and its message index built in Python) at 64 KiB took long enough to make
+    # a 1 kHz loop sharing the recorder's process miss a tick about every 65 steps; bags are 26 % larger.
+    Param("chunk_size", "int", 16 * 1024, "MCAP chunk size: a killed run loses at most one chunk", "bytes",
           min=1024, max=64 * 1024 * 1024),
 )
