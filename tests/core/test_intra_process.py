@@ -62,7 +62,7 @@ def bus():
 
 
 def reader(bus, node, topic, got):
-    return bus.add_subscription(node, topic, got.append, (None, topic, got.append, RUN_QOS), {"raw": True})
+    return bus.add_subscription(node, None, topic, got.append, RUN_QOS, {"raw": True})
 
 
 def test_only_volatile_raw_endpoints_are_routed_in_process():
@@ -116,7 +116,7 @@ def test_a_callback_that_raises_is_held_for_the_container_and_what_was_sent_stil
     def fails(data):
         raise ZeroDivisionError("in a node's callback")
     bus.add_publisher(pub)
-    bus.add_subscription(node, "/clock", fails, (), {})
+    bus.add_subscription(node, None, "/clock", fails, RUN_QOS, {})
     reader(bus, Node(), "/clock", got)
     bus.connect()
     pub.publish(b"a")
@@ -181,12 +181,12 @@ def test_a_background_reader_is_served_after_the_loops_readers_or_once_its_backl
     state, command, order = Publisher("/joint_states"), Publisher("/arm/motor_current"), []
     bus.add_publisher(state)
     bus.add_publisher(command)
-    bus.add_subscription(Node(), "/joint_states", lambda d: (order.append(("controller", d)), command.publish(d)),
-                         (), {})
-    bus.add_subscription(Node(), "/arm/motor_current", lambda d: order.append(("sim", d)), (), {})
+    bus.add_subscription(Node(), None, "/joint_states",
+                         lambda d: (order.append(("controller", d)), command.publish(d)), RUN_QOS, {})
+    bus.add_subscription(Node(), None, "/arm/motor_current", lambda d: order.append(("sim", d)), RUN_QOS, {})
     for topic in ("/joint_states", "/arm/motor_current"):
-        bus.add_subscription(Node(), topic, lambda d, t=topic: order.append(("recorder " + t, d)), (), {},
-                             background=True)
+        bus.add_subscription(Node(), None, topic, lambda d, t=topic: order.append(("recorder " + t, d)), RUN_QOS,
+                             {}, background=True)
     bus.connect()
     state.publish(b"k")
     bus.executor.run()

@@ -8,9 +8,9 @@ process. A container (arm_bringup.composed) makes one `IntraProcess` before it b
 are built, `connect()` routes each reader of a topic that a node of this process publishes to that publisher
 directly, and gives the other readers their DDS subscription. A local message is the very bytes the publisher
 was given, delivered by an executor task, in publish order for each reader, on the executor's thread (a
-publish from the sim's clock thread too). A background reader (the recorder's) is served after the loop's. A message goes to DDS as well whenever a reader outside the process has matched (another
-container, `ros2 topic echo`, `arm watch`): the topics are volatile, so that reader misses nothing it would
-have had.
+publish from the sim's clock thread too). A background reader (the recorder's) is served after the loop's.
+A message goes to DDS as well whenever a reader outside the process has matched (another container,
+`ros2 topic echo`, `arm watch`): the topics are volatile, so that reader misses nothing it would have had.
 
 A reader routed here reads that topic only from this process's publishers: a run has one publisher per
 per-step topic, so a container that holds it holds the only one.
@@ -56,10 +56,11 @@ def routes_locally(qos, raw: bool = True) -> bool:
 class LocalSubscription:
     """A node's reader of a per-step topic in a container: routed here, or to DDS, at `connect()`."""
     node: object
+    msg_type: type
     topic_name: str
     callback: Callable[[bytes], None]
-    dds_arguments: tuple
-    dds_keywords: dict
+    qos_profile: object
+    dds_keywords: dict           # the rest of its DDS subscription's arguments (raw=True, event callbacks...)
     background: bool = False     # served after the loop's own readers (intra_process.BACKGROUND_BACKLOG)
     local_writers: int = 0       # the publishers of this process it reads (0: it reads from DDS)
     dds: object = None           # its DDS subscription when no publisher of the topic is in this process
@@ -115,7 +116,6 @@ class IntraProcess:
         topic = self.topic(publisher.topic_name)
         topic.publishers.append(publisher)
         readers, to_dds = topic.readers, publisher.publish   # readers: filled at connect()
-
         outside = _OutsideReaders(publisher)
 
         def publish(msg) -> None:
@@ -125,10 +125,10 @@ class IntraProcess:
                 to_dds(msg)
         publisher.publish = publish
 
-    def add_subscription(self, node, topic: str, callback, dds_arguments: tuple, dds_keywords: dict,
-                         background: bool = False):
-        """A reader whose route is decided at `connect()`; the arguments create its DDS subscription."""
-        reader = LocalSubscription(node, topic, callback, dds_arguments, dds_keywords, background)
+    def add_subscription(self, node, msg_type, topic: str, callback, qos_profile, dds_keywords: dict,
+                         background: bool = False) -> LocalSubscription:
+        """A reader whose route is decided at `connect()` (rclpy's `create_subscription` arguments)."""
+        reader = LocalSubscription(node, msg_type, topic, callback, qos_profile, dds_keywords, background)
         self.pending.append(reader)
         return reader
 
@@ -140,7 +140,8 @@ class IntraProcess:
                 reader.local_writers = len(topic.publishers)
                 topic.readers.append(reader)
             else:
-                reader.dds = reader.node.create_dds_subscription(*reader.dds_arguments, **reader.dds_keywords)
+                reader.dds = reader.node.create_dds_subscription(reader.msg_type, reader.topic_name, reader.callback,
+                                                                 reader.qos_profile, **reader.dds_keywords)
         self.pending.clear()
 
     def local_readers(self, topic: str) -> int:

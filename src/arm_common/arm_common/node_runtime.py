@@ -132,7 +132,7 @@ class LockstepNode(Node):
     def create_subscription(self, msg_type, topic, callback, qos_profile, *, raw: bool = False, **kwargs):
         if self.intra_process is None or not intra_process.routes_locally(qos_profile, raw):
             return self.create_dds_subscription(msg_type, topic, callback, qos_profile, raw=raw, **kwargs)
-        reader = self.intra_process.add_subscription(self, topic, callback, (msg_type, topic, callback, qos_profile),
+        reader = self.intra_process.add_subscription(self, msg_type, topic, callback, qos_profile,
                                                      {"raw": raw, **kwargs}, self.background_reader)
         self.local_subscriptions.append(reader)
         return reader

@@ -60,6 +60,7 @@ def message_class(type_name: str):
 
 class RecorderNode(LockstepNode):
     background_reader = True   # in a container: it records what the loop sent, after the loop has it
+
     def __init__(self, own_signals: bool = True, composed: bool = False, **node_options):
         super().__init__("recorder", **node_options)
         c = self.cfg = declare_parameters(self, RECORDER_PARAMETERS)

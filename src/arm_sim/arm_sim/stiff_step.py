@@ -62,8 +62,7 @@ class ExponentialStepper:
         self._cache_key: tuple | None = None
         self._cache_point: np.ndarray | None = None
         self._phi: tuple[np.ndarray, np.ndarray] | None = None
-        self._feedback_key: tuple | None = None
-        self._feedback: np.ndarray | None = None
+        self._feedback: np.ndarray | None = None   # B K of the closed inputs, for the law of `_cache_key`
         self.jacobian_updates = 0
         self._taus = [j * self._h for j in range(substeps)]      # each sub-step's τ
         self._taus_array = np.array(self._taus)
@@ -86,8 +85,8 @@ class ExponentialStepper:
     def _refresh(self, x: np.ndarray, law: MotorLaw, open_inputs: np.ndarray, gain_key: tuple):
         W = self._state_jacobian(x)
         if law.gain is not None:
-            if self._feedback_key != gain_key:   # B K of the closed inputs changes with the law, not the state
-                self._feedback, self._feedback_key = self._B @ (law.gain * ~open_inputs[:, None]), gain_key
+            if self._cache_key != gain_key:   # B K changes with the law, not with the state
+                self._feedback = self._B @ (law.gain * ~open_inputs[:, None])
             W = W - self._feedback
         self._phi = phi_functions(self._h * W)
         self._cache_key, self._cache_point = gain_key, x.copy()
