@@ -97,12 +97,13 @@ def test_a_header_with_a_frame_id_reads_the_same():
 
 
 def outcome(read, data):
-    """What a reader makes of `data`: its fields as comparable values, or the ValueError it rejects it with."""
+    """What a reader makes of `data`: its fields as comparable values, or the ValueError it rejects it with.
+    A copy of the bytes is read, so no reader is handed another's decoding of the same object."""
     try:
-        m = read(data)
+        m = read(bytes(bytearray(data)))
     except ValueError as err:
         return "rejected", str(err)
-    return tuple(v.tobytes() if isinstance(v, np.ndarray) else v for v in vars(m).values())
+    return tuple(v.tobytes() if isinstance(v, np.ndarray) else v for v in m._asdict().values())
 
 
 # Equal lengths, arrays split differently: (1, 0, 2), (2, 0, 1), (0, 1, 1) ... all give 76 bytes with two names.
@@ -142,6 +143,17 @@ def test_a_layout_is_found_once_then_recognised():
         got = read(cdr.encode_joint_state(10**9 * k + k, ("m1", "m2"), [k, -k], [0.5 * k, 1.5], [2.0 * k, 3.0]))
         assert got.stamp_ns == 10**9 * k + k and np.array_equal(got.effort, [2.0 * k, 3.0])
     assert len(found) == 1
+
+
+def test_readers_of_one_bytes_object_share_its_decoding_and_a_copy_is_decoded_again():
+    # A container hands every reader of a topic the publisher's bytes object (arm_common.intra_process).
+    data = cdr.encode_joint_state(7, ("j1", "j2"), [1.0, 2.0])
+    first, second = cdr.joint_state_reader(), cdr.joint_state_reader()
+    shared = first(data)
+    assert second(data) is shared
+    copy = second(bytes(bytearray(data)))
+    assert copy is not shared and copy.stamp_ns == 7 and np.array_equal(copy.position, [1.0, 2.0])
+    assert second(cdr.encode_joint_state(8, ("j1", "j2"), [1.0, 2.0])).stamp_ns == 8
 
 
 def test_what_a_reader_returns_cannot_be_changed():

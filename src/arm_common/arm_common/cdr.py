@@ -17,6 +17,7 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -178,6 +179,27 @@ def _trajectory_template(names: tuple[str, ...], counts: tuple[int, int, int, in
     return bytes(b.buf), arrays
 
 
+class JointStateWriter:
+    """One JointState layout written from a single array holding its position, velocity and effort back to
+    back (the per-step law gathers that array in one step rather than joining three of parts)."""
+
+    def __init__(self, names, counts: tuple[int, int, int]):
+        self._template, arrays = _joint_state_template(tuple(names), tuple(counts))
+        starts = np.cumsum((0,) + tuple(counts)) * 8
+        self._cuts = tuple((offset, offset + 8 * n, int(start)) for (offset, n), start in zip(arrays, starts))
+        self.size = sum(counts)
+
+    def __call__(self, t_ns: int, flat: np.ndarray) -> bytes:
+        raw = flat.astype("<f8", copy=False).tobytes()
+        if len(raw) != 8 * self.size:
+            raise ValueError(f"expected {self.size} values, got {len(raw) // 8}")
+        buf = bytearray(self._template)
+        STAMP.pack_into(buf, ORIGIN, *divmod(int(t_ns), _NS))
+        for begin, end, start in self._cuts:
+            buf[begin:end] = raw[start:start + end - begin]
+        return bytes(buf)
+
+
 def _fill(template: bytes, arrays: tuple, t_ns: int, values) -> bytes:
     buf = bytearray(template)
     STAMP.pack_into(buf, ORIGIN, *divmod(int(t_ns), _NS))
@@ -240,9 +262,11 @@ class LayoutCache:
         return layout
 
 
-@dataclass(frozen=True)
-class JointStateData:
-    """A received JointState: the fields the stack reads (arrays are read-only views of the bytes)."""
+class JointStateData(NamedTuple):
+    """A received JointState: the fields the stack reads (arrays are read-only views of the bytes).
+
+    A named tuple rather than a frozen dataclass: it is made for every message a node reads, and a frozen
+    dataclass sets each field through `object.__setattr__`."""
     stamp_ns: int
     name: tuple[str, ...]
     position: np.ndarray
@@ -250,8 +274,7 @@ class JointStateData:
     effort: np.ndarray
 
 
-@dataclass(frozen=True)
-class TrajectoryData:
+class TrajectoryData(NamedTuple):
     """A received one-point JointTrajectory."""
     stamp_ns: int
     joint_names: tuple[str, ...]
@@ -262,15 +285,26 @@ class TrajectoryData:
 
 
 class Reader:
-    """Decodes one topic's messages into `data_type` (stamp, names, then one array per double sequence)."""
+    """Decodes one topic's messages into `data_type` (stamp, names, then one array per double sequence).
+
+    In a container the readers of a topic are handed the very bytes object its publisher sent: the last
+    message decoded into each type is kept, and another reader of the same object takes it (bytes cannot
+    change, and the decoded value cannot either)."""
+
+    _last: dict = {}   # (layout_of, data_type) -> (bytes, decoded), shared by every reader in the process
 
     def __init__(self, layout_of, data_type):
-        self._cache, self._type = LayoutCache(layout_of), data_type
+        self._cache, self._type, self._key = LayoutCache(layout_of), data_type, (layout_of, data_type)
 
     def __call__(self, data: bytes):
+        last = self._last.get(self._key)
+        if last is not None and last[0] is data:
+            return last[1]
         layout = self._cache.layout(data)
         arrays = [np.frombuffer(data, dtype="<f8", count=n, offset=o) for o, n in layout.arrays]
-        return self._type(stamp_of(data), layout.names, *arrays)
+        value = self._type(stamp_of(data), layout.names, *arrays)
+        self._last[self._key] = (data, value)
+        return value
 
 
 def joint_state_reader() -> Reader:

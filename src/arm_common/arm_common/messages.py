@@ -75,36 +75,91 @@ def _law_names(joints: tuple[str, ...], motors: tuple[str, ...], with_gain: bool
     return tuple(names + [f"current/{m}" for m in motors])
 
 
+class _LawWriter:
+    """One law layout's message, built by a single gather from the law's arrays joined end to end.
+
+    The joined source is (reference, gain row by row, reference_rate, current, limit, 0) with the gain, or
+    (current, limit, 0) without; `_index` picks the message's position, velocity and effort from it."""
+
+    def __init__(self, joints: tuple, motors: tuple, with_gain: bool, flags: tuple):
+        nj, nm, nf, n = len(joints), len(motors), len(flags), 2 * len(joints)
+        names = _law_names(joints, motors, with_gain) + flags
+        if with_gain:
+            gain, rate, cur = n, n + nm * n, 2 * n + nm * n
+            limit, zero = cur + nm, cur + nm + 1
+            pos_gain = [gain + m * n + 2 * j for m in range(nm) for j in range(nj)]
+            position = [2 * j for j in range(nj)] + pos_gain + [limit] * nm
+            velocity = [2 * j + 1 for j in range(nj)] + [i + 1 for i in pos_gain] + [zero] * nm
+            effort = [rate + 2 * j + 1 for j in range(nj)] + [zero] * (nm * nj) + [cur + m for m in range(nm)]
+        else:
+            limit, zero = nm, nm + 1
+            position, velocity, effort = [limit] * nm, [zero] * nm, list(range(nm))
+        tail = [zero] * nf
+        self._index = np.array(position + tail + velocity + tail + effort + tail, dtype=np.intp)
+        self._with_gain = with_gain
+        self._write = cdr.JointStateWriter(names, (len(names),) * 3)
+
+    def __call__(self, t_ns: int, law: MotorLaw) -> bytes:
+        if self._with_gain:
+            source = np.concatenate((law.reference, np.ravel(law.gain), law.reference_rate, law.current,
+                                     (law.current_limit, 0.0)), dtype=float)
+        else:
+            source = np.concatenate((law.current, (law.current_limit, 0.0)), dtype=float)
+        return self._write(t_ns, source[self._index])
+
+
+@lru_cache(maxsize=32)
+def _law_writer(joints: tuple, motors: tuple, with_gain: bool, flags: tuple) -> _LawWriter:
+    return _LawWriter(joints, motors, with_gain, flags)
+
+
 def law_message(t_ns: int, joints, motors, law: MotorLaw, flags=()) -> bytes:
     """The labelled law; `flags` are extra names with zero entries (the driver's ``watchdog/<node>``)."""
-    joints, motors, flags = tuple(joints), tuple(motors), tuple(flags)
-    current = np.asarray(law.current, dtype=float)
-    limit, zeros, tail = np.full(len(motors), law.current_limit), np.zeros(len(motors)), np.zeros(len(flags))
-    names = _law_names(joints, motors, law.gain is not None) + flags
-    if law.gain is None:
-        return joint_state(t_ns, names, np.concatenate([limit, tail]), np.concatenate([zeros, tail]),
-                           np.concatenate([current, tail]))
-    gain = np.asarray(law.gain, dtype=float)
-    position = np.concatenate([law.reference[0::2], gain[:, 0::2].ravel(), limit, tail])
-    velocity = np.concatenate([law.reference[1::2], gain[:, 1::2].ravel(), zeros, tail])
-    effort = np.concatenate([law.reference_rate[1::2], np.zeros(gain[:, 0::2].size), current, tail])
-    return joint_state(t_ns, names, position, velocity, effort)
+    return _law_writer(tuple(joints), tuple(motors), law.gain is not None, tuple(flags))(t_ns, law)
+
+
+class _LawReader:
+    """One received name order's law, read by a single gather from the message's three arrays joined.
+
+    The gather gives (reference, reference_rate, gain row by row, current, the per-motor limits)."""
+
+    def __init__(self, names: tuple, joints: tuple, motors: tuple):
+        nj, nm, n = len(joints), len(motors), 2 * len(joints)
+        self._size = len(names)
+        cur = _rows(names, tuple(f"current/{m}" for m in motors))
+        self._with_gain = f"ref/{joints[0]}" in names
+        velocity, effort = self._size, 2 * self._size
+        parts = []
+        if self._with_gain:
+            ref = _rows(names, tuple(f"ref/{j}" for j in joints))
+            gains = _rows(names, tuple(f"gain/{m}/{j}" for m in motors for j in joints))
+            parts += [np.column_stack((ref, velocity + ref)), np.column_stack((velocity + ref, effort + ref)),
+                      np.column_stack((gains, velocity + gains))]
+        parts += [effort + cur, cur]
+        self._index = np.concatenate([p.ravel() for p in parts]).astype(np.intp)
+        self._cuts = (n, 2 * n, 2 * n + nm * n) if self._with_gain else (0, 0, 0)
+        self._nm, self._n = nm, n
+
+    def __call__(self, msg: JointStateData) -> MotorLaw:
+        for field in ("position", "velocity", "effort"):
+            if len(getattr(msg, field)) != self._size:
+                raise IndexError(f"{field} has {len(getattr(msg, field))} entries for {self._size} names")
+        values = np.concatenate((msg.position, msg.velocity, msg.effort))[self._index]
+        a, b, c = self._cuts
+        current, limits = values[c:c + self._nm], values[c + self._nm:]
+        limit = float(np.minimum.reduce(limits)) if self._nm else np.inf   # a NaN limit stays NaN
+        if not self._with_gain:
+            return MotorLaw(current=current, current_limit=limit)
+        return MotorLaw(current=current, gain=values[b:c].reshape(self._nm, self._n), reference=values[:a],
+                        reference_rate=values[a:b], current_limit=limit)
+
+
+@lru_cache(maxsize=64)
+def _law_reader(names: tuple, joints: tuple, motors: tuple) -> _LawReader:
+    return _LawReader(names, joints, motors)
 
 
 def law_from_message(msg: JointStateData, joints, motors) -> MotorLaw:
-    """Inverse of `law_message`. Raises KeyError when a labelled entry is missing."""
-    joints, motors = tuple(joints), tuple(motors)
-    cur = _rows(msg.name, tuple(f"current/{m}" for m in motors))
-    current = msg.effort[cur]
-    limit = float(np.min(msg.position[cur])) if len(cur) else np.inf
-    if f"ref/{joints[0]}" not in msg.name:
-        return MotorLaw(current=current, current_limit=limit)
-    ref = _rows(msg.name, tuple(f"ref/{j}" for j in joints))
-    gains = _rows(msg.name, tuple(f"gain/{m}/{j}" for m in motors for j in joints)).reshape(len(motors), len(joints))
-    n = 2 * len(joints)
-    reference, rate = np.empty(n), np.empty(n)
-    reference[0::2], reference[1::2] = msg.position[ref], msg.velocity[ref]
-    rate[0::2], rate[1::2] = msg.velocity[ref], msg.effort[ref]
-    gain = np.empty((len(motors), n))
-    gain[:, 0::2], gain[:, 1::2] = msg.position[gains], msg.velocity[gains]
-    return MotorLaw(current=current, gain=gain, reference=reference, reference_rate=rate, current_limit=limit)
+    """Inverse of `law_message`. Raises KeyError when a labelled entry is missing, IndexError when an array
+    does not have one entry per name."""
+    return _law_reader(msg.name, tuple(joints), tuple(motors))(msg)

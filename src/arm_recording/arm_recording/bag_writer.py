@@ -33,19 +33,12 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 import yaml
-from mcap.writer import CompressionType, Writer
-
+from .mcap_file import McapFile
 from .message_definitions import MessageDefinition, message_definition
-
-try:  # only for the library string in the MCAP header
-    from importlib.metadata import version as _dist_version
-    _MCAP_VERSION = _dist_version("mcap")
-except Exception:  # pragma: no cover - a vendored or source checkout of mcap
-    _MCAP_VERSION = "unknown"
 
 METADATA_VERSION = 9
 ROS_DISTRO = "jazzy"
-LIBRARY = f"arm_recording.bag_writer/0.1.0 (mcap-python/{_MCAP_VERSION})"
+LIBRARY = "arm_recording.bag_writer/0.2.0"
 DEFAULT_CHUNK_SIZE = 128 * 1024
 # Room kept on the bag's disk: when the disk fills up, freeing it lets the writer describe what the file holds
 # (metadata.yaml) and the launcher write its own small files.
@@ -323,8 +316,7 @@ class BagWriter:
         self._file = _UnbufferedFile(self.mcap_path)
         self.reserve_path = self.bag_dir / RESERVE_NAME
         self.reserve_path.write_bytes(bytes(DISK_RESERVE_BYTES))
-        self._writer = Writer(self._file, chunk_size=storage_chunk_size,
-                              compression=CompressionType.ZSTD)
+        self._writer = McapFile(self._file, storage_chunk_size)
         self._writer.start(profile="ros2", library=LIBRARY)
         self._write_metadata_yaml()  # a killed run still has one
 
