@@ -202,3 +202,27 @@ def test_a_background_reader_is_served_after_the_loops_readers_or_once_its_backl
     assert recorded == [bytes([i]) for i in range(5)]   # in publish order
     first_write = next(i for i, (who, _) in enumerate(order) if who.startswith("recorder"))
     assert first_write < 10                 # without the backlog: only after the 10 loop deliveries
+
+
+def test_what_goes_to_readers_outside_waits_behind_the_loop_and_is_sent_before_the_publishers_close(
+        bus, monkeypatch):
+    monkeypatch.setattr(intra_process, "OUTSIDE_POLL_S", 0.0)
+    sim, driver, order = Node(), Node(), []
+    state, command = Publisher("/joint_states", outside_readers=1), Publisher("/arm/motor_current", outside_readers=1)
+    state.publish = lambda d: order.append(("dds /joint_states", d))
+    command.publish = lambda d: order.append(("dds /arm/motor_current", d))
+    bus.add_publisher(state, sim)
+    bus.add_publisher(command, driver)
+    bus.add_subscription(driver, None, "/joint_states",
+                         lambda d: (order.append(("driver", d)), command.publish(d)), RUN_QOS, {})
+    bus.add_subscription(sim, None, "/arm/motor_current", lambda d: order.append(("sim", d)), RUN_QOS, {})
+    bus.connect()
+    state.publish(b"k")
+    bus.executor.run()
+    # The command reaches the sim before either message goes to the recorder in another process.
+    assert order == [("driver", b"k"), ("sim", b"k"), ("dds /joint_states", b"k"), ("dds /arm/motor_current", b"k")]
+    order.clear()
+    state.publish(b"last")        # the run ends before the executor runs again
+    bus.disconnect(driver)        # a node that left: what it would have sent is not sent for it
+    bus.send_outside_now()
+    assert order == [("dds /joint_states", b"last")]

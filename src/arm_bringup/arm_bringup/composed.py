@@ -154,6 +154,11 @@ def run(manifest: list[dict]) -> int:
             _drain(executor, local, nodes, signals)
         return EXIT_NODE_FAILED
     finally:
+        try:
+            local.send_outside_now()   # readers in other processes get the last steps before the nodes close
+        except Exception as err:       # noqa: BLE001 - the nodes close all the same
+            print(f"error: sending the last messages to readers outside the container failed: {err}",
+                  file=sys.stderr, flush=True)
         for node in nodes.values():
             # As in a process of its own; the recorder always closes its bag.
             if node.done or node is nodes.get("recorder"):

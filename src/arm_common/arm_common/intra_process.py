@@ -11,6 +11,8 @@ was given, delivered by an executor task, in publish order for each reader, on t
 publish from the sim's clock thread too). A background reader (the recorder's) is served after the loop's.
 A message goes to DDS as well whenever a reader outside the process has matched (another container,
 `ros2 topic echo`, `arm watch`): the topics are volatile, so that reader misses nothing it would have had.
+That publish waits as a background reader when the topic has readers here too: in real time the loop's
+command is then not held behind the sending of its step's messages to a recorder in another process.
 
 A reader routed here reads that topic only from this process's publishers: a run has one publisher per
 per-step topic, so a container that holds it holds the only one.
@@ -71,9 +73,19 @@ class LocalSubscription:
 
 
 @dataclass(eq=False)
+class _OutsideSend:
+    """A publisher's DDS publish of a message for readers outside the process, queued as a background reader."""
+    node: object
+    callback: Callable[[bytes], None]
+    background: bool = True
+    live: bool = True
+
+
+@dataclass(eq=False)
 class _Topic:
     publishers: list = field(default_factory=list)
     readers: list = field(default_factory=list)
+    sends: list = field(default_factory=list)
 
 
 class _OutsideReaders:
@@ -111,18 +123,23 @@ class IntraProcess:
     def topic(self, name: str) -> _Topic:
         return self.topics.setdefault(name, _Topic())
 
-    def add_publisher(self, publisher) -> None:
-        """Deliver what `publisher` sends to this process's readers of its topic too."""
+    def add_publisher(self, publisher, node=None) -> None:
+        """Deliver what `node`'s `publisher` sends to this process's readers of its topic too."""
         topic = self.topic(publisher.topic_name)
         topic.publishers.append(publisher)
         readers, to_dds = topic.readers, publisher.publish   # readers: filled at connect()
         outside = _OutsideReaders(publisher)
+        send = _OutsideSend(node, to_dds)
+        topic.sends.append(send)
 
         def publish(msg) -> None:
-            if readers:
-                self._enqueue(readers, msg if isinstance(msg, bytes) else serialize_message(msg))
-            if outside():   # volatile topics: a reader outside misses nothing it would have had
-                to_dds(msg)
+            # Volatile topics: a reader outside that joins later misses nothing it would have had.
+            if not readers:
+                if outside():
+                    to_dds(msg)   # nothing here waits for it
+                return
+            data = msg if isinstance(msg, bytes) else serialize_message(msg)
+            self._enqueue((*readers, send) if outside() else readers, data)
         publisher.publish = publish
 
     def add_subscription(self, node, msg_type, topic: str, callback, qos_profile, dds_keywords: dict,
@@ -148,11 +165,24 @@ class IntraProcess:
         return len(self.topics[topic].readers) if topic in self.topics else 0
 
     def disconnect(self, node) -> None:
-        """A node leaves the process (destroyed): nothing more is delivered to it."""
+        """A node leaves the process (destroyed): nothing more is delivered to it, nor sent for it."""
         for topic in self.topics.values():
             for reader in [r for r in topic.readers if r.node is node]:
                 reader.live = False
                 topic.readers.remove(reader)
+            for send in topic.sends:
+                if send.node is node:
+                    send.live = False
+
+    def send_outside_now(self) -> None:
+        """Send what still waits for readers outside the process, before its publishers close (their readers
+        in other processes wait for the run's nodes to leave, and then for nothing more)."""
+        with self._lock:
+            sends = [(r, d) for r, d in self._background if isinstance(r, _OutsideSend)]
+            self._background = deque((r, d) for r, d in self._background if not isinstance(r, _OutsideSend))
+        for send, data in sends:
+            if send.live:
+                send.callback(data)
 
     def _enqueue(self, readers: list, data: bytes) -> None:
         with self._lock:

@@ -126,7 +126,7 @@ class LockstepNode(Node):
     def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
         publisher = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
         if self.intra_process is not None and intra_process.routes_locally(publisher.qos_profile):
-            self.intra_process.add_publisher(publisher)
+            self.intra_process.add_publisher(publisher, self)
         return publisher
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, *, raw: bool = False, **kwargs):
