@@ -145,7 +145,9 @@ def test_foxglove_serves_the_running_stack_read_only(tmp_path):
     port, out = _free_port(), tmp_path / "live"
     env = dict(os.environ)
     env.pop("ROS_DOMAIN_ID", None)
-    run = subprocess.Popen([sys.executable, "-m", "arm_bringup.cli", "run", "flex2-point", "--set", "duration=5",
+    # A run longer than the test needs (it is stopped once the client has what it asked for): a loaded
+    # machine can take seconds to start the bridge, and a run that ended first closed the socket under it.
+    run = subprocess.Popen([sys.executable, "-m", "arm_bringup.cli", "run", "flex2-point", "--set", "duration=120",
                             "--set", "foxglove=true", "--set", f"foxglove_port={port}", "--no-plots",
                             "--out", str(out)], env=env, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                            text=True)

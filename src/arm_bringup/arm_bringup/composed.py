@@ -33,7 +33,7 @@ from rclpy.task import Future
 
 from arm_common import dds_profile, intra_process
 from arm_common.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_NODE_FAILED, EXIT_RECORDING
-from arm_common.node_runtime import SPIN_TIMEOUT_S, NodeStartError
+from arm_common.node_runtime import SPIN_TIMEOUT_S, NodeStartError, dump_stacks_on_request
 from arm_common.system import node_factory
 
 
@@ -108,6 +108,7 @@ def failed_node(err: BaseException, nodes: dict) -> str:
 
 
 def run(manifest: list[dict]) -> int:
+    dump_stacks_on_request()
     dds_profile.use_fast_announcements()
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     executor = rclpy.experimental.EventsExecutor()

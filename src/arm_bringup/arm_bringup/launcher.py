@@ -35,7 +35,7 @@ from arm_bringup import layout as process_layout
 from arm_bringup.supervision import (SHUTDOWN, STOP_TIMEOUT_S, ProcessWatch, SimLog,
                                      describe_exit, hang_message, is_stopped, stopped_processes)
 from arm_common.errors import (EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_NODE_FAILED, EXIT_RECORDING,
-                                ArmError)
+                                STACKS_SIGNAL, ArmError)
 from arm_common.system import NodeSpec
 
 DOMAIN_RANGE = range(1, 101)
@@ -409,6 +409,9 @@ def _ended(p: Proc, sim: Proc, rec: Proc, sim_log: SimLog) -> tuple[int, str] | 
                   f"{p.log}:\n{indent(p.tail(5))}")
 
 
+STACKS_WAIT_S = 0.5   # for a process that did not stop to write its stacks before it is killed
+
+
 def _failed_in_shutdown(p: Proc, rec: Proc) -> bool:
     """Whether a process ended badly after the sim's end: by itself (only the recorder may, with 0), or
     otherwise than as the launcher's stop signal makes it (0, 130, or SIGTERM before rclpy handles it)."""
@@ -460,7 +463,12 @@ def _stop_in_order(procs: list[Proc], sim: Proc, rec: Proc, code: int, message: 
         for p in group:
             if p.popen.returncode is None:
                 if len(interrupted) < 2:
-                    state = " (process state T: SIGSTOP)" if is_stopped(p.popen.pid) else ""
+                    if is_stopped(p.popen.pid):
+                        state = " (process state T: SIGSTOP)"
+                    else:
+                        p.signal(STACKS_SIGNAL)   # where it hangs, into its log
+                        time.sleep(STACKS_WAIT_S)
+                        state = f" (its threads' stacks are at the end of its log {p.log})"
                     fault(p, f"{p.label} did not stop within {timeout_s:g} s of the stop signal{state}: killed")
                 p.signal(signal.SIGKILL)
                 p.popen.wait()

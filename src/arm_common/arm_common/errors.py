@@ -8,6 +8,7 @@ Exit codes (the README lists them):
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import time
 import traceback
@@ -19,6 +20,10 @@ EXIT_DIVERGED = 3
 EXIT_NODE_FAILED = 4
 EXIT_RECORDING = 5
 EXIT_INTERRUPTED = 130
+
+# The launcher sends it to a process that did not stop in time, just before it kills it: every thread's Python
+# stack then goes to stderr, the process's log, and says where it hung (node_runtime.dump_stacks_on_request).
+STACKS_SIGNAL = signal.SIGUSR1
 
 
 class ArmError(Exception):

@@ -9,6 +9,7 @@ return to Python after each event.
 """
 from __future__ import annotations
 
+import faulthandler
 import os
 import sys
 import time
@@ -26,7 +27,7 @@ from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from arm_common import cdr, dds_profile, intra_process, run_description
-from arm_common.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED
+from arm_common.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, STACKS_SIGNAL
 from arm_common.lockstep import StepResponder
 from arm_common.parameters import Counters, Param, ParameterError, check_change, validate
 from arm_common.readiness import (MATCHED_KEY, MATCHED_WRITERS_KEY, PUBLISHES_KEY, READY_TOPIC, SUBSCRIBES_KEY,
@@ -322,12 +323,18 @@ def spin_until_done(executor, node: LockstepNode, interrupted: Callable[[], bool
         executor.spin_until_future_complete(node.finished, timeout_sec=SPIN_TIMEOUT_S)
 
 
+def dump_stacks_on_request() -> None:
+    """On STACKS_SIGNAL, every thread's Python stack to stderr (faulthandler: also from inside C code)."""
+    faulthandler.register(STACKS_SIGNAL, all_threads=True)
+
+
 def run_node(factory: Callable[[], LockstepNode], args=None, own_signals: bool = False) -> int:
     """Create the node, spin it until it is done or interrupted, and return the process exit code.
 
     `own_signals`: the node installs its own SIGINT/SIGTERM handlers (the recorder drains and closes its
     file instead of letting rclpy tear the context down under it).
     """
+    dump_stacks_on_request()
     dds_profile.use_fast_announcements()
     try:
         if own_signals:
