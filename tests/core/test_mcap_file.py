@@ -44,7 +44,7 @@ def test_the_indexed_reader_finds_every_message_by_channel_and_time(tmp_path):
         first = messages[0]
         assert (first.log_time, first.publish_time, first.sequence, first.data) == (1000, 2000, 0, bytes(100))
         assert [m.data for _, _, m in reader.iter_messages(topics=["/b"])] == [STRING] * 299
-        assert len(list(reader.iter_messages(start_time=1100, end_time=1200))) == 100
+        assert len(list(reader.iter_messages(starting_at=1100, ending_before=1200))) == 100
         assert [(a.name, a.data) for a in reader.iter_attachments()] == [("scenario.yaml", b"duration: 1")]
         assert [m.name for m in reader.iter_metadata()] == ["parameters", "rosbag2"]
 
