@@ -164,8 +164,10 @@ def run(manifest: list[dict]) -> int:
             # As in a process of its own; the recorder always closes its bag.
             if node.done or node is nodes.get("recorder"):
                 node.close()
-            _remove(executor, local, node)
-        executor.shutdown()
+        executor.shutdown()   # before the nodes destroy their entities (node_runtime.run_node says why)
+        for node in nodes.values():
+            local.disconnect(node)
+            node.destroy_node()
         rclpy.try_shutdown()
         rclpy.get_default_context().destroy()    # the DDS participant goes now: its peers see it leave
 

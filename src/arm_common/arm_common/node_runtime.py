@@ -365,9 +365,12 @@ def run_node(factory: Callable[[], LockstepNode], args=None, own_signals: bool =
     finally:
         if node is not None:
             node.close()
-            executor.remove_node(node)
-            node.destroy_node()
+        # The executor lets go of the node's entities before the node destroys them: destroyed the other way
+        # round, a publisher's QoS event outlived its publisher (its destruction waits while the executor
+        # holds it) and freeing it later hung the process in the executor's shutdown (its stack, 2026-12-24).
         executor.shutdown()
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown()
 
 
