@@ -31,7 +31,9 @@ def test_a_reader_outside_a_container_gets_the_topics_its_nodes_pass_in_process(
     # Composed, /joint_states reaches the controllers, the driver and the recorder in-process
     # (arm_common.intra_process); a reader outside the container still gets it over DDS once it matches.
     late = late_reader_module()
-    got, run = late.join_late(tmp_path / "run", run_domain, duration=4.0, after_steps=1500, listen_s=1.5,
+    # Composed steps at 2 000-2 600 a second, and the sim's progress line that says step 1 500 is passed comes
+    # every 0.5 s: a 4 s run could end before the reader had matched (seen once in CI, 2026-12-24).
+    got, run = late.join_late(tmp_path / "run", run_domain, duration=10.0, after_steps=1500, listen_s=1.5,
                               layout="composed")
     assert run.returncode == 0, late.run_output(tmp_path / "run")
     assert got["messages"] > 0 and got["lost_events"] == 0, got
