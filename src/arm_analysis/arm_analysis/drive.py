@@ -87,7 +87,7 @@ def plot(trace: DriveTrace, Ts: float, title: str, path, data: dict | None = Non
     for ax, unit in zip(axes, ("current [A]", "voltage [V]", "power [W]", "error [rad]")):
         ax.set_ylabel(unit)
         ax.grid(True, alpha=0.3)
-        ax.legend()
+        report_writer.legend_beside(ax)
     axes[0].set_title(f"{title}: electrical drive")
     axes[-1].set_xlabel("t [s]")
     report_writer.save_figure(fig, path, data)

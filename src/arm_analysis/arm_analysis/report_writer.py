@@ -134,11 +134,21 @@ def colormap(name: str):
     return matplotlib.colormaps[name]
 
 
+def legend_beside(ax):
+    """The legend to the right of the axes: it covers no curve, and no placement search runs (matplotlib's
+    default, "best", tests every curve's points against each candidate box: a sixth of a flex2 report's
+    drawing)."""
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
+
+
 def save_figure(fig, path: Path, data: dict | None = None) -> Path:
     """Save the figure; into `data[file name]`, the data behind every curve ({label: (x, y)})."""
     if data is not None:
         data[path.name] = {line.get_label(): (line.get_xdata(), line.get_ydata())
                            for ax in fig.axes for line in ax.get_lines()}
     fig.tight_layout()
+    # tight_layout leaves a placeholder layout engine, for which savefig draws the figure once more before
+    # drawing it: the layout is final here.
+    fig.set_layout_engine(None)
     fig.savefig(path, dpi=90)
     return path

@@ -105,27 +105,35 @@ class UnknownSystem(ValueError):
 
 
 @lru_cache(maxsize=1)
+def _entry_points() -> dict:
+    """The `arm.systems` entry points by name, not loaded: naming the systems imports none of them."""
+    return {ep.name: ep for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda ep: ep.name)}
+
+
+@lru_cache(maxsize=None)
+def _loaded(name: str) -> System:
+    ep = _entry_points()[name]
+    system = ep.load()
+    if not isinstance(system, System) or system.name != ep.name:
+        raise TypeError(f"entry point {ep.name} = {ep.value} is not a System named {ep.name!r}")
+    return system
+
+
 def registry() -> dict[str, System]:
-    """Every installed system, by name (the `arm.systems` entry points)."""
-    found = {}
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        system = ep.load()
-        if not isinstance(system, System) or system.name != ep.name:
-            raise TypeError(f"entry point {ep.name} = {ep.value} is not a System named {ep.name!r}")
-        found[ep.name] = system
-    return dict(sorted(found.items()))
+    """Every installed system, by name (the `arm.systems` entry points), each loaded."""
+    return {name: _loaded(name) for name in _entry_points()}
 
 
 def names() -> tuple[str, ...]:
-    return tuple(registry())
+    return tuple(_entry_points())
 
 
 def get(name: str) -> System:
-    systems = registry()
-    if name not in systems:
-        raise UnknownSystem(f"unknown system {name!r}; installed: {', '.join(systems) or 'none'} "
+    """One system, loaded alone: a run of flex2 imports no other system's module."""
+    if name not in _entry_points():
+        raise UnknownSystem(f"unknown system {name!r}; installed: {', '.join(names()) or 'none'} "
                             f"(a system registers itself in the {ENTRY_POINT_GROUP!r} entry-point group)")
-    return systems[name]
+    return _loaded(name)
 
 
 def sweeps() -> dict[str, str]:

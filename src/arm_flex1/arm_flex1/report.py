@@ -155,7 +155,7 @@ def plot(run: Flex1Run, out_dir: Path, title: str) -> dict:
     ax_q.axhline(run.setpoint, color="k", ls="--", lw=0.8, label="set point")
     ax_q.set_ylabel("angle [rad]")
     ax_q.set_title(title)
-    ax_q.legend()
+    report_writer.legend_beside(ax_q)
     ax_q.grid(True, alpha=0.3)
     ax_i.step(run.t, run.current, where="post", label="current")
     ax_i.set_ylabel("current [A]")

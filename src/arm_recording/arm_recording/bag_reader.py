@@ -7,11 +7,10 @@ schema stored in the file, so it needs no message packages either. A sqlite3 bag
 through rosbags (:mod:`arm_recording.sqlite_bag`).
 
 Recordings that were killed have no MCAP summary or footer and may end in the middle of a
-record. The reader first walks the top-level records to find the last complete one, then feeds
-exactly that prefix to the mcap library's streaming (non-seeking) reader, which stops with its
-end-of-file error right there: every chunk finished before the kill is recovered, and
-``Bag.truncated`` / ``Bag.truncation_reason`` say what was missing. A chunk that is complete but
-corrupt (bad zstd data or CRC) also ends the reading of its file there, with the same flag.
+record. The reader first walks the top-level records to find the last complete one, then reads
+exactly that prefix (:mod:`arm_recording.mcap_records`, CRCs checked): every chunk finished before the kill
+is recovered, and ``Bag.truncated`` / ``Bag.truncation_reason`` say what was missing. A chunk that is
+complete but corrupt (bad zstd data or CRC) also ends the reading of its file there, with the same flag.
 """
 from __future__ import annotations
 
@@ -25,10 +24,12 @@ import numpy as np
 import yaml
 from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Attachment as McapAttachment
-from mcap.records import Channel, Message, Metadata, Schema
+from mcap.records import Channel, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 
+from arm_recording import mcap_records
+from arm_recording.mcap_records import RecordMessage
 from arm_recording.sqlite_bag import is_sqlite_bag, read_sqlite_bag
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -157,29 +158,17 @@ class _Bounded:
 
 def _records(path: Path) -> tuple[Iterator[Any], _Scan, Callable[[], str]]:
     """Records of the readable part of ``path``; the callable reports a late failure."""
-    stream = open(path, "rb")
-    try:
+    with open(path, "rb") as stream:
         scan = scan_mcap(stream, path.stat().st_size)
-    except BaseException:
-        stream.close()
-        raise
-    stream.seek(0)
     late_error = [""]
 
     def generate() -> Iterator[Any]:
         if scan.readable_end == 0:
-            stream.close()
             return
         try:
-            reader = StreamReader(_Bounded(stream, scan.readable_end), validate_crcs=True)
-            yield from reader.records
-        except EndOfFile:
-            if scan.complete:  # cannot happen for a file that scanned complete
-                late_error[0] = "unexpected end of file"
+            yield from mcap_records.records(path, scan.readable_end)
         except Exception as err:  # corrupt chunk (bad zstd data, CRC mismatch, ...)
             late_error[0] = f"unreadable record: {type(err).__name__}: {err}"
-        finally:
-            stream.close()
 
     return generate(), scan, lambda: late_error[0]
 
@@ -195,13 +184,13 @@ def _read_file(path: Path, bag: Bag, topics: set[str] | None, raw_topics: set[st
     raw_channels: set[int] = set()
     records, scan, late_error = _records(path)
     for record in records:
-        if isinstance(record, Message):
+        if type(record) is RecordMessage:
             channel = channels.get(record.channel_id)
             if channel is None:
                 _undecodable(bag, f"<channel {record.channel_id}>", "message before its channel")
                 continue
             if record.channel_id in raw_channels:
-                bag.raw.setdefault(channel.topic, []).append((record.log_time, bytes(record.data)))
+                bag.raw.setdefault(channel.topic, []).append((record.log_time, record.data))
                 continue
             if topics is not None and channel.topic not in topics:
                 continue
@@ -458,8 +447,8 @@ def raw_messages(path: Path | str) -> tuple[dict[str, RecordedTopic], list[tuple
                 schema = schemas.get(record.schema_id)
                 topics.setdefault(record.topic, RecordedTopic(
                     record.topic, schema.name if schema else "", record.metadata.get("offered_qos_profiles", "")))
-            elif isinstance(record, Message) and record.channel_id in channels:
-                out.append((record.log_time, channels[record.channel_id].topic, bytes(record.data)))
+            elif type(record) is RecordMessage and record.channel_id in channels:
+                out.append((record.log_time, channels[record.channel_id].topic, record.data))
         if late_error() or scan.reason:
             reasons.append(f"{file.name}: {late_error() or scan.reason}")
     out.sort(key=lambda item: item[0])   # stable: file order among equal log times

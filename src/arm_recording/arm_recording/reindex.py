@@ -13,10 +13,11 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from mcap.records import Channel, Message, Metadata, Schema
+from mcap.records import Channel, Metadata, Schema
 
 from arm_common.errors import EXIT_RECORDING, ArmError, RecordingUnreadable
 from arm_recording.bag_reader import _records
+from arm_recording.mcap_records import RecordMessage
 from arm_recording.recording_path import recording_files
 from arm_recording.bag_writer import RESERVE_NAME, BagWriter
 from arm_recording.message_definitions import MessageDefinition
@@ -75,12 +76,12 @@ def _rewrite(records, scan, late_error, out_dir: Path, original_name: str) -> st
                     dropped[f"channel {record.topic!r} (no usable schema)"] = 1
                 else:
                     topics[record.id] = topic
-            elif isinstance(record, Message):
+            elif type(record) is RecordMessage:
                 if record.channel_id not in topics:
                     key = f"messages of channel {record.channel_id}"
                     dropped[key] = dropped.get(key, 0) + 1
                     continue
-                writer.write(topics[record.channel_id], bytes(record.data), record.log_time,
+                writer.write(topics[record.channel_id], record.data, record.log_time,
                              record.publish_time, record.sequence)
             elif isinstance(record, Metadata) and record.name != "rosbag2":
                 writer.add_metadata(record.name, dict(record.metadata))

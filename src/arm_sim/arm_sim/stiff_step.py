@@ -44,9 +44,10 @@ class ExponentialStepper:
 
     `f(x, U)` is the plant derivative, `state_jacobian(x)` its ∂f/∂x, `B` its (constant) ∂f/∂U.
     `refresh_tolerance` is the largest state drift (∞-norm) from the Jacobian's operating point before it is
-    recomputed; 0 recomputes every step. `kernel`, where the plant has one, runs an unlimited law's sub-steps
-    compiled: `kernel(z, j, τs, h, φ1, ramp, operating point, tolerance, current, gain, reference, rate)` as
-    `arm_models.flex2.equations.substeps` (the plant's constants bound); limited laws always run here.
+    recomputed; 0 recomputes every step. `kernel`, where the plant has one, runs an unlimited law's whole step
+    compiled, φ's refreshes included: `kernel(z, τs, h, φ1, φ2, operating point, tolerance, current, gain,
+    reference, rate, B K, B K ṙ) -> (φ1, φ2, refreshes)` as `arm_sim.flex2.kernel.step` (the plant's constants
+    and Jacobian step bound); limited laws always run here.
     """
 
     def __init__(self, f: Derivative, state_jacobian: StateJacobian, B: np.ndarray, period: float,
@@ -132,16 +133,18 @@ class ExponentialStepper:
         return self._h * self._h * (phi2 @ (self._B @ (closed_gain @ law.reference_rate)))
 
     def _compiled_substeps(self, z: np.ndarray, law: MotorLaw, gain_key: tuple, ramps: bool) -> np.ndarray:
-        """The step of an unlimited law in the kernel, back here (scipy's expm) only to refresh φ: at the start
-        for a new gain, and where the kernel stops at a drifted state (the kernel tests the drift itself)."""
-        current = np.asarray(law.current, dtype=float)
-        j, stale = 0, self._cache_key != gain_key or self._cache_point is None
-        while j < self._substeps:
-            if stale:
-                self._refresh(z, law, self._all_closed, gain_key)
-            phi1, phi2 = self._phi
-            ramp = self._ramp(law, self._all_closed, phi2) if ramps else None
-            j = self._kernel(z, j, self._taus_array, self._h, phi1, ramp, self._cache_point, self._tolerance,
-                             current, law.gain, law.reference, law.reference_rate)
-            stale = True
+        """The step of an unlimited law in one call of the kernel, which refreshes φ itself where the state
+        drifts; φ is refreshed here first only for a new gain (B K is computed here, once a gain)."""
+        if self._cache_key != gain_key or self._cache_point is None:
+            self._refresh(z, law, self._all_closed, gain_key)
+        phi1, phi2 = self._phi
+        feedback = None if law.gain is None else self._feedback
+        # B K ṙ, the ramp's direction, as `_ramp` computes it before its h² φ2 product
+        ramp_direction = (self._B @ ((law.gain * ~self._all_closed[:, None]) @ law.reference_rate)
+                          if ramps else None)
+        phi1, phi2, refreshes = self._kernel(z, self._taus_array, self._h, phi1, phi2, self._cache_point,
+                                             self._tolerance, np.asarray(law.current, dtype=float), law.gain,
+                                             law.reference, law.reference_rate, feedback, ramp_direction)
+        self._phi = (phi1, phi2)
+        self.jacobian_updates += refreshes
         return z

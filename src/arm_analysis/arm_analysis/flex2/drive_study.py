@@ -141,7 +141,7 @@ def plot_comparison(out_dir: Path, names: list[str]) -> Path | None:
         ax.set_ylabel(label)
         ax.set_xscale("symlog", linthresh=0.1)
         ax.grid(True, alpha=0.3)
-        ax.legend()
+        report_writer.legend_beside(ax)
     axes[0].set_title("pd_ff: position errors, ideal current source against the electrical drive")
     axes[1].set_xlabel("t [s]")
     return report_writer.save_figure(fig, out_dir / "drive_comparison.png")

@@ -100,7 +100,7 @@ def draw_plots(rec: Flex2Recording, report: dict, out_dir: Path) -> dict:
         ax.set_xlabel("t [s]")
         ax.set_title(f"{title}: {label}")
         ax.grid(True, alpha=0.3)
-        ax.legend()
+        report_writer.legend_beside(ax)
         report_writer.save_figure(fig, out_dir / fname, data)
     fig = report_writer.figure(figsize=(8, 6))
     a1, a2 = fig.subplots(2, 1, sharex=True)
@@ -108,7 +108,7 @@ def draw_plots(rec: Flex2Recording, report: dict, out_dir: Path) -> dict:
         a1.plot(t, rec.x[:, 2 * k], label=name)
     a1.set_ylabel("angle [rad]")
     a1.set_title(f"{title}: angles and motor currents")
-    a1.legend()
+    report_writer.legend_beside(a1)
     a1.grid(True, alpha=0.3)
     k_t = plant_k_t(report["settings"])
     for m in range(2):
@@ -116,7 +116,7 @@ def draw_plots(rec: Flex2Recording, report: dict, out_dir: Path) -> dict:
     a2.set_yscale("symlog", linthresh=10)
     a2.set_ylabel("current [A]")
     a2.set_xlabel("t [s]")
-    a2.legend()
+    report_writer.legend_beside(a2)
     a2.grid(True, alpha=0.3)
     report_writer.save_figure(fig, out_dir / "angles_currents.png", data)
     if rec.drive is not None:

@@ -333,7 +333,7 @@ def plot_joints(curves: dict[str, RppRecording], out_dir: Path, prefix: str, tit
         ax_y.plot(first.t, first.r[:, k], "k--", lw=0.8, label="reference")
         ax_y.set_ylabel("position [rad]" if j == "joint1" else "position [m]")
         ax_y.set_title(f"{title}: {j}")
-        ax_y.legend()
+        report_writer.legend_beside(ax_y)
         ax_y.grid(True, alpha=0.3)
         ax_u.set_yscale("symlog", linthresh=1.0)  # PID kicks of 1e4-1e5 beside LQR efforts below 10
         ax_u.set_ylabel("u [N·m]" if j == "joint1" else "u [N]")

@@ -246,7 +246,7 @@ def draw_plots(rec: RrrRecording, report: dict, out_dir: Path) -> dict:
         ax.plot(rec.t, rec.tau_applied[:, j], "--", label="applied")
         ax.set_ylabel(f"τ{j + 1} [N m]")
         ax.grid(True, alpha=0.3)
-    axes[0].legend()
+    report_writer.legend_beside(axes[0])
     axes[0].set_title(f"{title}: joint torques")
     axes[-1].set_xlabel("t [s]")
     report_writer.save_figure(fig, out_dir / "torques.png", data)
@@ -287,7 +287,7 @@ def draw_plots(rec: RrrRecording, report: dict, out_dir: Path) -> dict:
         a2.plot(rec.t, rec.q[:, j] - rec.q_ref[:, j], label=f"θ{j + 1} − θ{j + 1},ref")
     a2.set_ylabel("joint error [rad]")
     a2.set_xlabel("t [s]")
-    a2.legend()
+    report_writer.legend_beside(a2)
     a2.grid(True, alpha=0.3)
     report_writer.save_figure(fig, out_dir / "tracking.png", data)
     return data

@@ -55,7 +55,6 @@ from pathlib import Path
 from typing import Callable, NamedTuple, Optional
 
 import numpy as np
-from scipy.optimize import differential_evolution, minimize
 
 from arm_models.rrr.model import (
     DEFAULT_PARAMS,
@@ -611,6 +610,8 @@ def _minimise(batched_cost, bounds, settings: OptimiserSettings, case_name: str,
         stop_here("de", generation["n"], intermediate_result.fun)
 
     report("start", 0, (), math.nan)
+    # scipy.optimize (~0.4 s) where an optimisation runs, not in every process that lists the systems
+    from scipy.optimize import differential_evolution, minimize
 
     de = differential_evolution(cost_columns, bounds, maxiter=settings.maxiter,
                                 popsize=settings.popsize_for(len(bounds)), strategy=settings.strategy,

@@ -49,7 +49,6 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm
 
 JOINT_NAMES = ("joint1", "joint2", "joint3")
 MODELS = ("transfer_function", "printed_state_space")
@@ -128,6 +127,7 @@ def zoh_discretization(model: str, joint: str, dt: float) -> tuple[np.ndarray, n
     """(Φ, Γ) of one joint: x(t+dt) = Φ x(t) + Γ u for u held over dt (exact for these linear models)."""
     if not dt > 0:
         raise ValueError(f"dt must be > 0, got {dt!r}")
+    from scipy.linalg import expm   # scipy where a plant is discretised, not where the system is listed
     a, b = joint_matrices(model, joint)
     n = a.shape[0]
     augmented = np.zeros((n + 1, n + 1))

@@ -43,7 +43,7 @@ class Flex2Plant:
         c = equations.constants(self.params)
         return ExponentialStepper(derivative_function(self.params), lambda x: kernel.jacobian(c, x, JACOBIAN_EPS),
                                   input_matrix(self.params), self.period, substeps,
-                                  kernel=partial(kernel.substeps, c))
+                                  kernel=partial(kernel.step, c, JACOBIAN_EPS))
 
     def initial_state(self) -> np.ndarray:
         return np.zeros(8)  # Table 2: x(0) = 0
