@@ -84,7 +84,7 @@ from arm_sim.flex2 import kernel
 from arm_sim.flex2.plant import Flex2Plant
 stepper = Flex2Plant(fm.Flex2Params(), 1e-3, 10).stepper
 stepper.step(np.zeros(8), MotorLaw(current=np.ones(2)))
-print(json.dumps({name: len(getattr(kernel, name).stats.cache_misses) for name in ("substeps", "jacobian")}))
+print(json.dumps({name: len(getattr(kernel, name).stats.cache_misses) for name in ("step", "jacobian")}))
 """
 
 
@@ -94,4 +94,40 @@ def test_a_second_process_loads_the_compiled_code_from_the_cache():
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
     for _ in range(2):      # the first may compile (a cold cache), the second must not
         out = subprocess.run([sys.executable, "-c", CHILD], env=env, capture_output=True, text=True, check=True)
-    assert json.loads(out.stdout) == {"substeps": 0, "jacobian": 0}
+    assert json.loads(out.stdout) == {"step": 0, "jacobian": 0}
+
+
+DEPENDENCY = "def helper():\n    return {value}\n"
+USER = """
+from numba.extending import register_jitable
+import dependency
+from arm_sim.compiled import compiled
+register_jitable(dependency.helper)
+
+def answer():
+    return dependency.helper()
+
+answer = compiled(answer, depends_on=(dependency,))
+print(answer(), len(answer.stats.cache_misses))
+"""
+
+
+def test_a_change_to_a_compiled_in_module_recompiles_its_caller(tmp_path):
+    """numba keys a cache to its function's own file: the kernel's step compiles in the equations and φ from
+    other files, and `depends_on` must make a change to them reach the cached machine code (without it the
+    third run below loads the stale code and answers 1)."""
+    (tmp_path / "user.py").write_text(USER)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), *sys.path])}
+
+    def run():
+        out = subprocess.run([sys.executable, str(tmp_path / "user.py")], env=env, capture_output=True, text=True,
+                             check=True, cwd=tmp_path)
+        value, misses = out.stdout.split()
+        return int(value), int(misses)
+
+    (tmp_path / "dependency.py").write_text(DEPENDENCY.format(value=1))
+    assert run() == (1, 1)     # compiled and cached
+    assert run() == (1, 0)     # from the cache
+    (tmp_path / "dependency.py").write_text(DEPENDENCY.format(value=2))
+    assert run() == (2, 1)     # the dependency changed: compiled again, not the stale cache
+    assert run() == (2, 0)
