@@ -212,11 +212,15 @@ def execute_run(run: SweepRun, results: str, run_hash_: str, version: str, plots
     with open(log, "wb") as out:
         proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                 env=_child_environment(), start_new_session=True)
-        while proc.poll() is None:
-            if not interrupted and stop.wait(timeout=0.5):
-                interrupted = True
-                proc.send_signal(signal.SIGINT)
-        code = proc.returncode
+        # Wait on the process itself (its end frees the worker at once), asking for a stop every 0.5 s.
+        while True:
+            try:
+                code = proc.wait(timeout=0.5)
+                break
+            except subprocess.TimeoutExpired:
+                if not interrupted and stop.is_set():
+                    interrupted = True
+                    proc.send_signal(signal.SIGINT)
     ended = time.time()
     interrupted = interrupted or code == EXIT_INTERRUPTED
     report_file = bag / "report.json"
