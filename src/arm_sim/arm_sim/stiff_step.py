@@ -47,7 +47,7 @@ class ExponentialStepper:
     recomputed; 0 recomputes every step. `kernel`, where the plant has one, runs an unlimited law's whole step
     compiled, φ's refreshes included: `kernel(z, τs, h, φ1, φ2, operating point, tolerance, current, gain,
     reference, rate, B K, B K ṙ) -> (φ1, φ2, refreshes)` as `arm_sim.flex2.kernel.step` (the plant's constants
-    and Jacobian step bound); limited laws always run here.
+    and the Jacobian's difference step bound); limited laws always run here.
     """
 
     def __init__(self, f: Derivative, state_jacobian: StateJacobian, B: np.ndarray, period: float,
@@ -129,8 +129,11 @@ class ExponentialStepper:
 
     def _ramp(self, law: MotorLaw, open_inputs: np.ndarray, phi2: np.ndarray) -> np.ndarray:
         """The reference's ramp, h² φ2 ∂F/∂τ: constant while φ and the open inputs are."""
-        closed_gain = law.gain * ~open_inputs[:, None]
-        return self._h * self._h * (phi2 @ (self._B @ (closed_gain @ law.reference_rate)))
+        return self._h * self._h * (phi2 @ self._ramp_direction(law, open_inputs))
+
+    def _ramp_direction(self, law: MotorLaw, open_inputs: np.ndarray) -> np.ndarray:
+        """∂F/∂τ = B K ṙ over the closed inputs."""
+        return self._B @ ((law.gain * ~open_inputs[:, None]) @ law.reference_rate)
 
     def _compiled_substeps(self, z: np.ndarray, law: MotorLaw, gain_key: tuple, ramps: bool) -> np.ndarray:
         """The step of an unlimited law in one call of the kernel, which refreshes φ itself where the state
@@ -139,9 +142,7 @@ class ExponentialStepper:
             self._refresh(z, law, self._all_closed, gain_key)
         phi1, phi2 = self._phi
         feedback = None if law.gain is None else self._feedback
-        # B K ṙ, the ramp's direction, as `_ramp` computes it before its h² φ2 product
-        ramp_direction = (self._B @ ((law.gain * ~self._all_closed[:, None]) @ law.reference_rate)
-                          if ramps else None)
+        ramp_direction = self._ramp_direction(law, self._all_closed) if ramps else None
         phi1, phi2, refreshes = self._kernel(z, self._taus_array, self._h, phi1, phi2, self._cache_point,
                                              self._tolerance, np.asarray(law.current, dtype=float), law.gain,
                                              law.reference, law.reference_rate, feedback, ramp_direction)
