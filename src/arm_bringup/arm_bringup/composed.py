@@ -32,8 +32,9 @@ import rclpy.signals
 from rclpy.task import Future
 
 from arm_common import dds_profile, intra_process
-from arm_common.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_NODE_FAILED, EXIT_RECORDING
-from arm_common.node_runtime import SPIN_TIMEOUT_S, NodeStartError, dump_stacks_on_request
+from arm_common.errors import (EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_NODE_FAILED, EXIT_RECORDING,
+                                announce_exit_code)
+from arm_common.node_runtime import SPIN_TIMEOUT_S, NodeStartError, dump_stacks_on_request, release_middleware
 from arm_common.system import node_factory
 
 
@@ -115,34 +116,14 @@ def run(manifest: list[dict]) -> int:
     local = intra_process.install(executor)
     nodes = {}
     signals = Signals()
+    code = EXIT_NODE_FAILED   # what an exception that escapes leaves
     try:
-        for entry in manifest:
-            nodes[entry["name"]] = build_node(entry, alone=len(manifest) == 1)
-            executor.add_node(nodes[entry["name"]])
-        local.connect()
-        for node in nodes.values():
-            node.on_built()
-        sim, recorder = nodes.get("sim"), nodes.get("recorder")
-        ended = Future()   # the sim's end of run, the recorder's end before it (the recording failed), a failure
-        for done in [node.finished for node in (sim, recorder) if node is not None] + [local.failed]:
-            done.add_done_callback(lambda _: ended.done() or ended.set_result(None))
-        signals.spin_until(executor, ended)
-        local.raise_failure()
-        if sim is not None and recorder is not None and recorder.done and not sim.done:
-            # A full disk: the run can no longer be recorded, so it ends here, as the launcher ends a run whose
-            # recorder's own process failed. The sim stops without its final status.
-            print(f"error: node 'recorder' ended the recording during the run (exit {recorder.exit_code}): "
-                  "the run stops", file=sys.stderr, flush=True)
-            return recorder.exit_code
-        code = (sim.exit_code if sim.done else EXIT_INTERRUPTED) if sim is not None else 0
-        if recorder is not None:
-            _drain(executor, local, nodes, signals)
-            if sim is None or (code == 0 and recorder.exit_code == EXIT_RECORDING):
-                code = recorder.exit_code   # a recording fault (a full disk, lost messages) is the run's too
+        code = _build_and_spin(manifest, executor, local, nodes, signals)
         return code
     except (NodeStartError, LookupError) as err:   # LookupError: an executable without a node_factory
         print(f"error: {err}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        code = EXIT_BAD_INPUT
+        return code
     except Exception as err:   # raised in a node's callback: that node failed, as its own process would have
         traceback.print_exc()
         culprit = failed_node(err, nodes)
@@ -153,7 +134,8 @@ def run(manifest: list[dict]) -> int:
         if "recorder" in nodes and culprit != "recorder":
             signals.seen.append(signal.SIGTERM)   # as if the launcher had stopped the container
             _drain(executor, local, nodes, signals)
-        return EXIT_NODE_FAILED
+        code = EXIT_NODE_FAILED
+        return code
     finally:
         try:
             local.send_outside_now()   # readers in other processes get the last steps before the nodes close
@@ -164,12 +146,39 @@ def run(manifest: list[dict]) -> int:
             # As in a process of its own; the recorder always closes its bag.
             if node.done or node is nodes.get("recorder"):
                 node.close()
-        executor.shutdown()   # before the nodes destroy their entities (node_runtime.run_node says why)
+        announce_exit_code(code)
         for node in nodes.values():
             local.disconnect(node)
-            node.destroy_node()
-        rclpy.try_shutdown()
+        release_middleware(executor, list(nodes.values()))
         rclpy.get_default_context().destroy()    # the DDS participant goes now: its peers see it leave
+
+
+def _build_and_spin(manifest: list[dict], executor, local, nodes: dict, signals: Signals) -> int:
+    """Build the nodes into `nodes`, spin until the run ends, drain the recorder; the container's exit code."""
+    for entry in manifest:
+        nodes[entry["name"]] = build_node(entry, alone=len(manifest) == 1)
+        executor.add_node(nodes[entry["name"]])
+    local.connect()
+    for node in nodes.values():
+        node.on_built()
+    sim, recorder = nodes.get("sim"), nodes.get("recorder")
+    ended = Future()   # the sim's end of run, the recorder's end before it (the recording failed), a failure
+    for done in [node.finished for node in (sim, recorder) if node is not None] + [local.failed]:
+        done.add_done_callback(lambda _: ended.done() or ended.set_result(None))
+    signals.spin_until(executor, ended)
+    local.raise_failure()
+    if sim is not None and recorder is not None and recorder.done and not sim.done:
+        # A full disk: the run can no longer be recorded, so it ends here, as the launcher ends a run whose
+        # recorder's own process failed. The sim stops without its final status.
+        print(f"error: node 'recorder' ended the recording during the run (exit {recorder.exit_code}): "
+              "the run stops", file=sys.stderr, flush=True)
+        return recorder.exit_code
+    code = (sim.exit_code if sim.done else EXIT_INTERRUPTED) if sim is not None else 0
+    if recorder is not None:
+        _drain(executor, local, nodes, signals)
+        if sim is None or (code == 0 and recorder.exit_code == EXIT_RECORDING):
+            code = recorder.exit_code   # a recording fault (a full disk, lost messages) is the run's too
+    return code
 
 
 def main(argv=None):

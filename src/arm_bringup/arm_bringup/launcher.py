@@ -34,8 +34,8 @@ import yaml
 from arm_bringup import layout as process_layout
 from arm_bringup.supervision import (SHUTDOWN, STOP_TIMEOUT_S, ProcessWatch, SimLog,
                                      describe_exit, hang_message, is_stopped, stopped_processes)
-from arm_common.errors import (EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_NODE_FAILED, EXIT_RECORDING,
-                                STACKS_SIGNAL, ArmError)
+from arm_common.errors import (EXIT_BAD_INPUT, EXIT_CODE_FILE_VARIABLE, EXIT_DIVERGED, EXIT_INTERRUPTED,
+                                EXIT_NODE_FAILED, EXIT_RECORDING, STACKS_SIGNAL, ArmError, announced_exit_code)
 from arm_common.system import NodeSpec
 
 DOMAIN_RANGE = range(1, 101)
@@ -127,6 +127,15 @@ class Proc:
     peak_rss_kb: int = 0
     cpu_s: float = 0.0
     asked_to_stop: bool = False     # the launcher sent its stop signal (an end after it is not a fault)
+    exit_file: Path | None = None   # where the process writes its exit code before it releases the middleware
+    released_hung: bool = False     # killed while releasing the middleware, its work done (its code announced)
+
+    @property
+    def exit_code(self) -> int | None:
+        """The process's exit code; for one killed in the middleware's release, the code it announced."""
+        if self.released_hung:
+            return announced_exit_code(self.exit_file)
+        return self.popen.returncode
 
     def sample_memory(self) -> None:
         """Peak resident memory (VmHWM) and CPU time (user + system) so far, read while the process lives."""
@@ -279,11 +288,12 @@ def _launch_claimed(nodes, bag_dir: Path, run_info: dict, progress, domain, layo
     t0 = time.monotonic()
 
     def start(name: str, group: tuple, cmd: list[str]) -> None:
-        log = work / "logs" / f"{name}.log"
+        log, exit_file = work / "logs" / f"{name}.log", work / "logs" / f"{name}.exit_code"
         with open(log, "wb") as out:
-            popen = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env,
+            popen = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
+                                     env={**env, EXIT_CODE_FILE_VARIABLE: str(exit_file)},
                                      start_new_session=True, stdin=subprocess.DEVNULL)
-        procs.append(Proc(name, group, popen, log))
+        procs.append(Proc(name, group, popen, log, exit_file=exit_file))
 
     try:
         specs = {spec.name: spec for spec in order}
@@ -328,7 +338,7 @@ def _launch_claimed(nodes, bag_dir: Path, run_info: dict, progress, domain, layo
         except ArmError as err:   # no room to reindex (a full disk): the bag stays as the recorder left it
             lost, reindexed = "", None
             message += f"\n{err}"
-        rc = rec.popen.returncode
+        rc = rec.exit_code
         who = "recorder" if rec.name == "recorder" else f"recorder (in {rec.label})"
         if rec.asked_to_stop and rc in (0, EXIT_INTERRUPTED, -signal.SIGTERM):
             if reindexed is not None:   # stopped while still starting, before it could close the bag
@@ -349,7 +359,7 @@ def _launch_claimed(nodes, bag_dir: Path, run_info: dict, progress, domain, layo
 
 
 def _result(procs: list[Proc], code: int, message: str, domain: int, t0: float, work: Path) -> LaunchResult:
-    result = LaunchResult(code, domain, time.monotonic() - t0, {p.name: p.popen.returncode for p in procs},
+    result = LaunchResult(code, domain, time.monotonic() - t0, {p.name: p.exit_code for p in procs},
                           message, {p.name: p.peak_rss_kb for p in procs}, {p.name: p.cpu_s for p in procs})
     (work / "resources.json").write_text(json.dumps({"wall_s": result.wall_s, "peak_rss_kb": result.peak_rss_kb,
                                                      "cpu_s": result.cpu_s, "exit_codes": result.node_exit_codes},
@@ -415,7 +425,7 @@ STACKS_WAIT_S = 0.5   # for a process that did not stop to write its stacks befo
 def _failed_in_shutdown(p: Proc, rec: Proc) -> bool:
     """Whether a process ended badly after the sim's end: by itself (only the recorder may, with 0), or
     otherwise than as the launcher's stop signal makes it (0, 130, or SIGTERM before rclpy handles it)."""
-    rc = p.popen.returncode
+    rc = p.exit_code
     if rc is None or (p.asked_to_stop and rc in (0, EXIT_INTERRUPTED, -signal.SIGTERM)):
         return False
     return not (p is rec and rc == 0)
@@ -433,6 +443,7 @@ def _stop_in_order(procs: list[Proc], sim: Proc, rec: Proc, code: int, message: 
     while stopping kills every process at once (the bag is then reindexed). Returns (code, message, the
     wall time the first fault of the shutdown was known, or None)."""
     faults: list[str] = []
+    notes: list[str] = []   # said, not faults: a release of the middleware that hung after the work was done
     noticed: list[float] = []
     faulty: list[Proc] = []
     watch = ProcessWatch([p for p in procs if p.popen.poll() is None])
@@ -469,7 +480,14 @@ def _stop_in_order(procs: list[Proc], sim: Proc, rec: Proc, code: int, message: 
                         p.signal(STACKS_SIGNAL)   # where it hangs, into its log
                         time.sleep(STACKS_WAIT_S)
                         state = f" (its threads' stacks are at the end of its log {p.log})"
-                    fault(p, f"{p.label} did not stop within {timeout_s:g} s of the stop signal{state}: killed")
+                    if announced_exit_code(p.exit_file) is not None:
+                        # Its work was done (the bag, the nodes closed): only the middleware's release hung.
+                        p.released_hung = True
+                        notes.append(f"{p.label} hung releasing the middleware after its work was done (exit "
+                                     f"code {p.exit_code}){state}: killed after {timeout_s:g} s")
+                    else:
+                        fault(p, f"{p.label} did not stop within {timeout_s:g} s of the stop signal{state}: "
+                                 "killed")
                 p.signal(signal.SIGKILL)
                 p.popen.wait()
 
@@ -485,7 +503,7 @@ def _stop_in_order(procs: list[Proc], sim: Proc, rec: Proc, code: int, message: 
             # Every publisher has exited, its subscribers' acknowledgements awaited: nothing more can come.
             # The recorder drains its queue and closes the bag (it need not see them leave the DDS graph).
             stop([rec])
-            if shutdown_faults and rec.popen.returncode == EXIT_INTERRUPTED:
+            if shutdown_faults and rec.exit_code == EXIT_INTERRUPTED:
                 fault(rec, f"{rec.label} never recorded the sim's final status: the bag lacks the run's summary "
                            f"(its log {rec.log})")
         for p in watch.wait(0.0):   # ended, and reaped by a signal's poll() before the watch reported them
@@ -499,4 +517,5 @@ def _stop_in_order(procs: list[Proc], sim: Proc, rec: Proc, code: int, message: 
             code = EXIT_RECORDING if all(p is rec for p in faulty) else EXIT_NODE_FAILED
             message = "the sim completed every step; then"
         message += "\n" + "\n".join(faults)
+    message += "".join(f"\n{note}" for note in notes)
     return code, message, min(noticed) if noticed else None

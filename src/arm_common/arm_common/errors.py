@@ -25,6 +25,28 @@ EXIT_INTERRUPTED = 130
 # stack then goes to stderr, the process's log, and says where it hung (node_runtime.dump_stacks_on_request).
 STACKS_SIGNAL = signal.SIGUSR1
 
+# Where a launched process writes its exit code once its work is done (the bag closed, the nodes closed) and
+# only the middleware's release is left. Fast DDS has hung in that release, rarely (a participant's or a QoS
+# event's destruction), and a launcher that must kill the process then keeps the code it had.
+EXIT_CODE_FILE_VARIABLE = "ARM_EXIT_CODE_FILE"
+
+
+def announce_exit_code(code: int) -> None:
+    """Write `code` where the launcher asked for it (nothing when the process was not launched by ours)."""
+    path = os.environ.get(EXIT_CODE_FILE_VARIABLE)
+    if path:
+        try:
+            Path(path).write_text(f"{code}\n")
+        except OSError:
+            pass
+
+
+def announced_exit_code(path: Path) -> int | None:
+    try:
+        return int(path.read_text())
+    except (OSError, ValueError):
+        return None
+
 
 class ArmError(Exception):
     """A failure the user can act on: `message` says what and what to do; `exit_code` is one of the above."""

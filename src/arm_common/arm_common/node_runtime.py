@@ -27,7 +27,8 @@ from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from arm_common import cdr, dds_profile, intra_process, run_description
-from arm_common.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, STACKS_SIGNAL
+from arm_common.errors import (EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, STACKS_SIGNAL,
+                                announce_exit_code)
 from arm_common.lockstep import StepResponder
 from arm_common.parameters import Counters, Param, ParameterError, check_change, validate
 from arm_common.readiness import (MATCHED_KEY, MATCHED_WRITERS_KEY, PUBLISHES_KEY, READY_TOPIC, SUBSCRIBES_KEY,
@@ -346,32 +347,42 @@ def run_node(factory: Callable[[], LockstepNode], args=None, own_signals: bool =
         return EXIT_BAD_INPUT
     executor = rclpy.experimental.EventsExecutor()
     node = None
+    code = EXIT_INTERNAL   # what an exception that escapes (a callback's failure) leaves
     try:
         node = factory()
         executor.add_node(node)
         node.on_built()
         spin_until_done(executor, node)
-        return node.exit_code if node.done else node.exit_code_when_stopped()
+        code = node.exit_code if node.done else node.exit_code_when_stopped()
+        return code
     except NodeStartError as err:
         print(f"error: {err}", file=sys.stderr)
-        return err.exit_code
+        code = err.exit_code
+        return code
     except (KeyboardInterrupt, ExternalShutdownException):
-        return EXIT_INTERRUPTED if node is None else node.exit_code_when_stopped()
+        code = EXIT_INTERRUPTED if node is None else node.exit_code_when_stopped()
+        return code
     except Exception:
         if not rclpy.ok():
             # SIGINT/SIGTERM shut rclpy down while a callback was publishing: a stop that was asked for.
-            return EXIT_INTERRUPTED if node is None else node.exit_code_when_stopped()
+            code = EXIT_INTERRUPTED if node is None else node.exit_code_when_stopped()
+            return code
         raise
     finally:
         if node is not None:
             node.close()
-        # The executor lets go of the node's entities before the node destroys them: destroyed the other way
-        # round, a publisher's QoS event outlived its publisher (its destruction waits while the executor
-        # holds it) and freeing it later hung the process in the executor's shutdown (its stack, 2026-12-24).
-        executor.shutdown()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        announce_exit_code(code)
+        release_middleware(executor, [] if node is None else [node])
+
+
+def release_middleware(executor, nodes) -> None:
+    """The executor, then the nodes' entities, then rclpy. In this order: destroyed the other way round, a
+    publisher's QoS event outlived its publisher (its destruction waits while the executor holds it) and
+    freeing it later hung the process in the executor's shutdown (its stack, 2026-12-24)."""
+    executor.shutdown()
+    for node in nodes:
+        node.destroy_node()
+    rclpy.try_shutdown()
 
 
 def main_for(factory: Callable[[], LockstepNode], own_signals: bool = False) -> Callable[[], None]:
