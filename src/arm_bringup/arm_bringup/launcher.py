@@ -273,6 +273,7 @@ def _launch_claimed(nodes, bag_dir: Path, run_info: dict, progress, domain, layo
         raise LaunchError(str(err), EXIT_BAD_INPUT) from err
     (work / "params").mkdir(parents=True, exist_ok=True)
     (work / "logs").mkdir(exist_ok=True)
+    (work / "exit_codes").mkdir(exist_ok=True)   # each process's, written before its middleware's release
     lease = DomainLease(domain, exact=domain is not None)
     if on_domain is not None:
         on_domain(lease.domain)
@@ -288,7 +289,7 @@ def _launch_claimed(nodes, bag_dir: Path, run_info: dict, progress, domain, layo
     t0 = time.monotonic()
 
     def start(name: str, group: tuple, cmd: list[str]) -> None:
-        log, exit_file = work / "logs" / f"{name}.log", work / "logs" / f"{name}.exit_code"
+        log, exit_file = work / "logs" / f"{name}.log", work / "exit_codes" / name
         with open(log, "wb") as out:
             popen = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
                                      env={**env, EXIT_CODE_FILE_VARIABLE: str(exit_file)},
