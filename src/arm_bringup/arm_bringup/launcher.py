@@ -128,14 +128,12 @@ class Proc:
     cpu_s: float = 0.0
     asked_to_stop: bool = False     # the launcher sent its stop signal (an end after it is not a fault)
     exit_file: Path | None = None   # where the process writes its exit code before it releases the middleware
-    released_hung: bool = False     # killed while releasing the middleware, its work done (its code announced)
+    announced: int | None = None    # the code it wrote before it hung releasing the middleware (then killed)
 
     @property
     def exit_code(self) -> int | None:
         """The process's exit code; for one killed in the middleware's release, the code it announced."""
-        if self.released_hung:
-            return announced_exit_code(self.exit_file)
-        return self.popen.returncode
+        return self.announced if self.announced is not None else self.popen.returncode
 
     def sample_memory(self) -> None:
         """Peak resident memory (VmHWM) and CPU time (user + system) so far, read while the process lives."""
@@ -481,9 +479,9 @@ def _stop_in_order(procs: list[Proc], sim: Proc, rec: Proc, code: int, message: 
                         p.signal(STACKS_SIGNAL)   # where it hangs, into its log
                         time.sleep(STACKS_WAIT_S)
                         state = f" (its threads' stacks are at the end of its log {p.log})"
-                    if announced_exit_code(p.exit_file) is not None:
+                    p.announced = announced_exit_code(p.exit_file)
+                    if p.announced is not None:
                         # Its work was done (the bag, the nodes closed): only the middleware's release hung.
-                        p.released_hung = True
                         notes.append(f"{p.label} hung releasing the middleware after its work was done (exit "
                                      f"code {p.exit_code}){state}: killed after {timeout_s:g} s")
                     else:

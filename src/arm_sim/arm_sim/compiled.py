@@ -26,7 +26,7 @@ def compiled(function, depends_on=()):
 def _empty_when_changed(dispatcher, modules) -> None:
     digest = hashlib.sha256(b"".join(Path(m.__file__).read_bytes() for m in modules)).hexdigest()
     cache = dispatcher._cache     # numba's FunctionCache: `cache_path` and `flush` (its index emptied)
-    stamp = Path(cache.cache_path) / f"{function_name(dispatcher)}.sources"
+    stamp = Path(cache.cache_path) / f"{_function_name(dispatcher)}.sources"
     try:
         if stamp.read_text() == digest:
             return
@@ -39,6 +39,6 @@ def _empty_when_changed(dispatcher, modules) -> None:
         pass
 
 
-def function_name(dispatcher) -> str:
+def _function_name(dispatcher) -> str:
     py_func = dispatcher.py_func
     return f"{py_func.__module__}.{py_func.__qualname__}"
