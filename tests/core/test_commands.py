@@ -18,7 +18,7 @@ def test_a_zoh_command_carries_its_currents_and_the_watchdogs_flags():
     msg = read(commands.command_message(7, False, JOINTS, MOTORS, law, commands.watchdog_flags(["lqr_pid"])))
     assert msg.stamp_ns == 7 and msg.name == ("motor1", "motor2", "watchdog/lqr_pid")
     assert np.array_equal(commands.read_law(msg, False, JOINTS, MOTORS).current, law.current)
-    assert commands.flagged_nodes(msg.name) == ["lqr_pid"]
+    assert commands.flagged_nodes(msg.name) == ("lqr_pid",)
 
 
 def test_a_policy_command_is_the_labelled_law_read_back_exactly():
@@ -31,4 +31,4 @@ def test_a_policy_command_is_the_labelled_law_read_back_exactly():
     assert np.array_equal(back.reference, law.reference) and back.current_limit == 25.0
     # The rate of a position is the velocity of the reference: only the accelerations travel on their own.
     assert np.array_equal(back.reference_rate[1::2], law.reference_rate[1::2])
-    assert commands.flagged_nodes(msg.name) == []
+    assert commands.flagged_nodes(msg.name) == ()

@@ -141,6 +141,27 @@ def legend_beside(ax):
     return ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
 
 
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def power_of_ten(value: float, _position=None) -> str:
+    """A symlog tick in plain text: 10ⁿ, −10ⁿ or 0 (blank between powers)."""
+    if value == 0:
+        return "0"
+    exponent = round(math.log10(abs(value)))
+    if not math.isclose(abs(value), 10.0 ** exponent):
+        return ""
+    return ("−" if value < 0 else "") + "10" + str(exponent).translate(_SUPERSCRIPT)
+
+
+def symlog(ax, which: str, linthresh: float) -> None:
+    """A symmetric log scale on `ax`'s "x" or "y" axis, its ticks labelled 10ⁿ in plain text: matplotlib's
+    own labels are mathtext, whose parser took a fifth of a flex2 report's figures."""
+    from matplotlib.ticker import FuncFormatter
+    getattr(ax, f"set_{which}scale")("symlog", linthresh=linthresh)
+    getattr(ax, f"{which}axis").set_major_formatter(FuncFormatter(power_of_ten))
+
+
 def save_figure(fig, path: Path, data: dict | None = None) -> Path:
     """Save the figure; into `data[file name]`, the data behind every curve ({label: (x, y)})."""
     if data is not None:

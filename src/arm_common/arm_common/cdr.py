@@ -17,6 +17,7 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 from functools import lru_cache
+from operator import itemgetter
 from typing import NamedTuple
 
 import numpy as np
@@ -25,6 +26,7 @@ ENCAPSULATION = b"\x00\x01\x00\x00"   # CDR_LE, no options
 ORIGIN = 4                            # alignment counts from the end of the encapsulation header
 STAMP = struct.Struct("<iI")          # builtin_interfaces/Time at offset 4 of every stamped message
 _NS = 1_000_000_000
+_F8 = np.dtype("<f8")
 
 
 def stamp_of(data: bytes) -> int:
@@ -158,17 +160,38 @@ def trajectory_layout(data: bytes) -> Layout:
 
 
 # -- writing ----------------------------------------------------------------------------------------------
+class _Template:
+    """A layout's bytes cut around its stamp and its double arrays: a message is the pieces joined with the
+    stamp and the arrays' bytes (one `bytes.join`, no buffer filled in place)."""
+
+    def __init__(self, template: bytes, arrays: tuple[tuple[int, int], ...]):
+        pieces, start = [], 0
+        for offset, size in [(ORIGIN, 8)] + [(o, 8 * n) for o, n in arrays]:
+            pieces.append(template[start:offset])
+            start = offset + size
+        self.pieces = (*pieces, template[start:])
+        self.arrays = arrays
+
+    def join(self, t_ns: int, *payloads: bytes) -> bytes:
+        """The message stamped `t_ns`, with each array's little-endian doubles in field order."""
+        parts = [self.pieces[0], STAMP.pack(*divmod(int(t_ns), _NS))]
+        for piece, payload in zip(self.pieces[1:], payloads):
+            parts += (piece, payload)
+        parts.append(self.pieces[-1])
+        return b"".join(parts)
+
+
 @lru_cache(maxsize=64)
-def _joint_state_template(names: tuple[str, ...], counts: tuple[int, int, int]) -> tuple[bytes, tuple]:
+def _joint_state_template(names: tuple[str, ...], counts: tuple[int, int, int]) -> _Template:
     b = _Builder()
     b.header()
     b.strings(names)
     arrays = tuple(b.doubles(n) for n in counts)
-    return bytes(b.buf), arrays
+    return _Template(bytes(b.buf), arrays)
 
 
 @lru_cache(maxsize=64)
-def _trajectory_template(names: tuple[str, ...], counts: tuple[int, int, int, int]) -> tuple[bytes, tuple]:
+def _trajectory_template(names: tuple[str, ...], counts: tuple[int, int, int, int]) -> _Template:
     b = _Builder()
     b.header()
     b.strings(names)
@@ -176,7 +199,7 @@ def _trajectory_template(names: tuple[str, ...], counts: tuple[int, int, int, in
     arrays = tuple(b.doubles(n) for n in counts)
     b.align(4)
     b.buf += bytes(8)                         # time_from_start = 0
-    return bytes(b.buf), arrays
+    return _Template(bytes(b.buf), arrays)
 
 
 class JointStateWriter:
@@ -184,45 +207,30 @@ class JointStateWriter:
     back (the per-step law gathers that array in one step rather than joining three of parts)."""
 
     def __init__(self, names, counts: tuple[int, int, int]):
-        self._template, arrays = _joint_state_template(tuple(names), tuple(counts))
-        starts = np.cumsum((0,) + tuple(counts)) * 8
-        self._cuts = tuple((offset, offset + 8 * n, int(start)) for (offset, n), start in zip(arrays, starts))
+        self._template = _joint_state_template(tuple(names), tuple(counts))
+        self._velocity, self._effort = 8 * counts[0], 8 * (counts[0] + counts[1])
         self.size = sum(counts)
 
     def __call__(self, t_ns: int, flat: np.ndarray) -> bytes:
-        raw = flat.astype("<f8", copy=False).tobytes()
+        raw = np.asarray(flat, _F8).tobytes()
         if len(raw) != 8 * self.size:
             raise ValueError(f"expected {self.size} values, got {len(raw) // 8}")
-        buf = bytearray(self._template)
-        STAMP.pack_into(buf, ORIGIN, *divmod(int(t_ns), _NS))
-        for begin, end, start in self._cuts:
-            buf[begin:end] = raw[start:start + end - begin]
-        return bytes(buf)
-
-
-def _fill(template: bytes, arrays: tuple, t_ns: int, values) -> bytes:
-    buf = bytearray(template)
-    STAMP.pack_into(buf, ORIGIN, *divmod(int(t_ns), _NS))
-    for (offset, n), v in zip(arrays, values):
-        if n:
-            buf[offset:offset + 8 * n] = v.tobytes()
-    return bytes(buf)
-
-
-def _doubles(values) -> np.ndarray:
-    return np.ascontiguousarray(values, dtype="<f8").reshape(-1)
+        v, e = self._velocity, self._effort
+        return self._template.join(t_ns, raw[:v], raw[v:e], raw[e:])
 
 
 def encode_joint_state(t_ns: int, names, position=(), velocity=(), effort=()) -> bytes:
-    values = (_doubles(position), _doubles(velocity), _doubles(effort))
-    template, arrays = _joint_state_template(tuple(names), tuple(len(v) for v in values))
-    return _fill(template, arrays, t_ns, values)
+    # tobytes() gives any array's doubles in C order, a strided view's (x[0::2]) included.
+    p, v, e = np.asarray(position, _F8), np.asarray(velocity, _F8), np.asarray(effort, _F8)
+    return _joint_state_template(tuple(names), (p.size, v.size, e.size)).join(t_ns, p.tobytes(), v.tobytes(),
+                                                                           e.tobytes())
 
 
 def encode_trajectory(t_ns: int, names, positions=(), velocities=(), accelerations=(), effort=()) -> bytes:
-    values = (_doubles(positions), _doubles(velocities), _doubles(accelerations), _doubles(effort))
-    template, arrays = _trajectory_template(tuple(names), tuple(len(v) for v in values))
-    return _fill(template, arrays, t_ns, values)
+    p, v, a, e = (np.asarray(positions, _F8), np.asarray(velocities, _F8), np.asarray(accelerations, _F8),
+                  np.asarray(effort, _F8))
+    return _trajectory_template(tuple(names), (p.size, v.size, a.size, e.size)).join(
+        t_ns, p.tobytes(), v.tobytes(), a.tobytes(), e.tobytes())
 
 
 def encode_clock(t_ns: int) -> bytes:
@@ -251,14 +259,16 @@ class LayoutCache:
         self._known: dict[int, list[tuple[Layout, tuple, tuple]]] = {}
 
     def layout(self, data: bytes) -> Layout:
-        for layout, ranges, parts in self._known.get(len(data), ()):
-            if all(data[a:b] == p for (a, b), p in zip(ranges, parts)):
+        for layout, structure_of, parts in self._known.get(len(data), ()):
+            if structure_of(data) == parts:
                 return layout
         layout = checked_layout(self._layout_of, data)
-        ranges = layout.structure()
+        # One C call slices out every structure range (a message is read at every step of every reader); the
+        # empty slice last makes it a tuple for a single range too.
+        structure_of = itemgetter(*(slice(a, b) for a, b in layout.structure()), slice(0, 0))
         entries = self._known.setdefault(len(data), [])
         if len(entries) < self.LIMIT:
-            entries.append((layout, ranges, tuple(data[a:b] for a, b in ranges)))
+            entries.append((layout, structure_of, structure_of(data)))
         return layout
 
 
@@ -301,8 +311,8 @@ class Reader:
         if last is not None and last[0] is data:
             return last[1]
         layout = self._cache.layout(data)
-        arrays = [np.frombuffer(data, dtype="<f8", count=n, offset=o) for o, n in layout.arrays]
-        value = self._type(stamp_of(data), layout.names, *arrays)
+        # Positional arguments: numpy parses frombuffer's keywords at twice the cost of the call itself.
+        value = self._type(stamp_of(data), layout.names, *[np.frombuffer(data, _F8, n, o) for o, n in layout.arrays])
         self._last[self._key] = (data, value)
         return value
 

@@ -6,6 +6,8 @@ entry per silent node (zero values): the simulator applies that command and ends
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from arm_common import messages
@@ -24,9 +26,11 @@ def watchdog_flags(nodes) -> list[str]:
     return [f"{WATCHDOG_PREFIX}{n}" for n in nodes]
 
 
-def flagged_nodes(names) -> list[str]:
-    """The nodes a command's ``watchdog/<node>`` entries name (empty: an ordinary command)."""
-    return [n.split("/", 1)[1] for n in names if n.startswith(WATCHDOG_PREFIX)]
+@lru_cache(maxsize=64)
+def flagged_nodes(names: tuple[str, ...]) -> tuple[str, ...]:
+    """The nodes a command's ``watchdog/<node>`` entries name (empty: an ordinary command). Cached: the sim
+    asks at every step, and a run's commands have one or two name orders."""
+    return tuple(n.split("/", 1)[1] for n in names if n.startswith(WATCHDOG_PREFIX))
 
 
 def command_message(stamp: int, policy: bool, joints, motors, law: MotorLaw, flags=()) -> bytes:

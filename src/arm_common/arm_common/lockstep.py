@@ -9,7 +9,6 @@ step is counted and ignored (the first one received is used).
 """
 from __future__ import annotations
 
-from collections import OrderedDict
 from typing import Any, Callable
 
 from arm_common.parameters import Counters
@@ -20,7 +19,8 @@ PENDING_LIMIT = 64
 class StampJoin:
     def __init__(self, required: tuple[str, ...]):
         self.required = tuple(required)
-        self.pending: OrderedDict[int, dict[str, Any]] = OrderedDict()
+        self._required = frozenset(required)
+        self.pending: dict[int, dict[str, Any]] = {}   # by stamp, oldest first
         self.last_answered: int | None = None
         self.answer: Any = None
         self.counters = Counters()
@@ -39,13 +39,16 @@ class StampJoin:
             self.counters.add(f"duplicate_{name}")
             return "waiting", None
         inputs[name] = value
-        while len(self.pending) > PENDING_LIMIT:
-            self.pending.popitem(last=False)
+        if len(self.pending) > PENDING_LIMIT:
+            del self.pending[next(iter(self.pending))]
             self.counters.add("dropped_incomplete")
-        if all(r in inputs for r in self.required):
+        if self._required <= inputs.keys():
             # This step is done with, and so is every older one still pending: it can no longer be answered.
-            for done in [s for s in self.pending if s <= stamp]:
-                del self.pending[done]
+            if len(self.pending) == 1:
+                self.pending.clear()
+            else:
+                for done in [s for s in self.pending if s <= stamp]:
+                    del self.pending[done]
             return "complete", inputs
         return "waiting", None
 

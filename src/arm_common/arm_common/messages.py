@@ -100,11 +100,12 @@ class _LawWriter:
         self._write = cdr.JointStateWriter(names, (len(names),) * 3)
 
     def __call__(self, t_ns: int, law: MotorLaw) -> bytes:
+        # Without concatenate's dtype keyword (its parsing costs as much as the join): float64 all the same.
         if self._with_gain:
-            source = np.concatenate((law.reference, np.ravel(law.gain), law.reference_rate, law.current,
-                                     (law.current_limit, 0.0)), dtype=float)
+            source = np.concatenate((law.reference, law.gain.ravel(), law.reference_rate, law.current,
+                                     (law.current_limit, 0.0)))
         else:
-            source = np.concatenate((law.current, (law.current_limit, 0.0)), dtype=float)
+            source = np.concatenate((law.current, (law.current_limit, 0.0)))
         return self._write(t_ns, source[self._index])
 
 
@@ -141,9 +142,9 @@ class _LawReader:
         self._nm, self._n = nm, n
 
     def __call__(self, msg: JointStateData) -> MotorLaw:
-        for field in ("position", "velocity", "effort"):
-            if len(getattr(msg, field)) != self._size:
-                raise IndexError(f"{field} has {len(getattr(msg, field))} entries for {self._size} names")
+        if not len(msg.position) == len(msg.velocity) == len(msg.effort) == self._size:
+            field = next(f for f in ("position", "velocity", "effort") if len(getattr(msg, f)) != self._size)
+            raise IndexError(f"{field} has {len(getattr(msg, field))} entries for {self._size} names")
         values = np.concatenate((msg.position, msg.velocity, msg.effort))[self._index]
         a, b, c = self._cuts
         current, limits = values[c:c + self._nm], values[c + self._nm:]

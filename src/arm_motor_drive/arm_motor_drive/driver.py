@@ -38,7 +38,7 @@ class CurrentDriver:
 
     def _bad(self, name: str, values) -> str:
         arr = np.asarray(values, dtype=float)
-        largest = float(np.maximum.reduce(np.abs(arr), axis=None, initial=0.0))   # five calls a step: no wrapper
+        largest = float(np.abs(arr).max()) if arr.size else 0.0   # NaN propagates
         if largest < math.inf and largest <= self.config.reject_above:   # NaN fails both: checked below
             return ""
         if not np.all(np.isfinite(arr)):
@@ -71,9 +71,10 @@ class CurrentDriver:
         if feedback is not None and feedback.gain is not None:
             parts.update({"feedback.gain": feedback.gain, "feedback.reference": feedback.reference,
                           "feedback.reference_rate": feedback.reference_rate})
-        given = [v for v in parts.values() if v is not None]
-        # All parts at once (flattened, as floats); the reason from the first bad one.
-        if given and self._bad("", np.concatenate(given, axis=None, dtype=float)):
+        given = [np.ravel(v) for v in parts.values() if v is not None]
+        # All parts at once (flattened; concatenate's keywords cost as much as the join); the reason from the
+        # first bad one.
+        if given and self._bad("", np.concatenate(given)):
             for name, values in parts.items():
                 reason = "" if values is None else self._bad(name, values)
                 if reason:

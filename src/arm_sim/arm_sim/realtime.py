@@ -81,7 +81,7 @@ class RealtimeLoop:
         self.next: tuple[MotorLaw, list[str]] | None = None   # the step's command and the nodes it flags
         self.held: MotorLaw | None = None                     # the last law applied
 
-    def command(self, step: int, law: MotorLaw, flagged: list[str], wall: float, current_step: int) -> bool:
+    def command(self, step: int, law: MotorLaw, flagged: tuple[str, ...], wall: float, current_step: int) -> bool:
         """A command arrived: True when it is the first in time for the current step's tick (it is queued);
         False: stale (late, a second copy, or not for a published step)."""
         if not self.timing.command_arrived(step, wall, current_step) or self.next is not None:
@@ -89,13 +89,13 @@ class RealtimeLoop:
         self.next = (law, flagged)
         return True
 
-    def tick(self, step: int, wall: float, deadline: float) -> tuple[MotorLaw, list[str], list[float]]:
+    def tick(self, step: int, wall: float, deadline: float) -> tuple[MotorLaw, tuple[str, ...], list[float]]:
         """The tick that ends `step`: the law to integrate it with, the nodes its watchdog flags name, and
         the /arm/loop_timing values (LOOP_TIMING_NAMES)."""
         held = self.next is None
         if held:
             law = self.held if self.held is not None else MotorLaw(current=np.zeros(self.n_motors))
-            flagged = []
+            flagged = ()
             if law.has_feedback:
                 law = replace(law, reference=law.reference + law.reference_rate * self.Ts)
         else:

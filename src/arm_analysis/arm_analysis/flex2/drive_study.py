@@ -139,7 +139,7 @@ def plot_comparison(out_dir: Path, names: list[str]) -> Path | None:
             ax.plot(rec.t, rec.errors[:, col], label=name)
     for ax, label in zip(axes, ("e1 [rad]", "e3 [rad]")):
         ax.set_ylabel(label)
-        ax.set_xscale("symlog", linthresh=0.1)
+        report_writer.symlog(ax, "x", 0.1)
         ax.grid(True, alpha=0.3)
         report_writer.legend_beside(ax)
     axes[0].set_title("pd_ff: position errors, ideal current source against the electrical drive")

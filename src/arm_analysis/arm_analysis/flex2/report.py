@@ -113,7 +113,7 @@ def draw_plots(rec: Flex2Recording, report: dict, out_dir: Path) -> dict:
     k_t = plant_k_t(report["settings"])
     for m in range(2):
         a2.plot(t, rec.motor_torque[:, m] / k_t, label=f"U{m + 1}")
-    a2.set_yscale("symlog", linthresh=10)
+    report_writer.symlog(a2, "y", 10)
     a2.set_ylabel("current [A]")
     a2.set_xlabel("t [s]")
     report_writer.legend_beside(a2)

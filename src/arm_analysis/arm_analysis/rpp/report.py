@@ -335,7 +335,7 @@ def plot_joints(curves: dict[str, RppRecording], out_dir: Path, prefix: str, tit
         ax_y.set_title(f"{title}: {j}")
         report_writer.legend_beside(ax_y)
         ax_y.grid(True, alpha=0.3)
-        ax_u.set_yscale("symlog", linthresh=1.0)  # PID kicks of 1e4-1e5 beside LQR efforts below 10
+        report_writer.symlog(ax_u, "y", 1.0)  # PID kicks of 1e4-1e5 beside LQR efforts below 10
         ax_u.set_ylabel("u [N·m]" if j == "joint1" else "u [N]")
         ax_u.set_xlabel("t [s]")
         ax_u.grid(True, alpha=0.3)
