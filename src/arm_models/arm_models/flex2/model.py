@@ -67,29 +67,36 @@ class Flex2Params:
         return cls(**{f.name: config[f.name] for f in fields(cls) if f.name in config})
 
 
-def mass_matrix(p: Flex2Params, theta2: float) -> np.ndarray:
-    """Eq 2.43, relative θ2."""
-    c2 = np.cos(theta2)
+def _mass_entries(p: Flex2Params, theta2: float) -> tuple[float, float, float]:
+    """(m11, m12, m22) of eq 2.43 as Python floats: the feedforward evaluates them at every step, and numpy
+    scalars cost several times as much per operation (numpy's cos, and the same doubles)."""
+    c2 = float(np.cos(theta2))
     m22 = p.m2 * p.L2 ** 2
     m12 = m22 + p.m2 * p.L1 * p.L2 * c2
     m11 = (p.m1 + p.m2) * p.L1 ** 2 + m22 + 2 * p.m2 * p.L1 * p.L2 * c2
+    return m11, m12, m22
+
+
+def mass_matrix(p: Flex2Params, theta2: float) -> np.ndarray:
+    """Eq 2.43, relative θ2."""
+    m11, m12, m22 = _mass_entries(p, theta2)
     return np.array([[m11, m12], [m12, m22]])
 
 
 def link_inverse_inertia(p: Flex2Params, theta2: float) -> np.ndarray:
     """P of eq 2.44: the true M⁻¹ (physical) or the printed-sign matrix (published, eq 2.48)."""
-    M = mass_matrix(p, theta2)
-    d = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+    m11, m12, m22 = _mass_entries(p, theta2)
+    d = m11 * m22 - m12 * m12
     if p.variant == "published":
-        return -np.array([[M[1, 1], M[1, 0]], [M[0, 1], M[0, 0]]]) / d
-    return np.array([[M[1, 1], -M[0, 1]], [-M[1, 0], M[0, 0]]]) / d
+        return -np.array([[m22, m12], [m12, m11]]) / d
+    return np.array([[m22, -m12], [-m12, m11]]) / d
 
 
 def gravity(p: Flex2Params, theta1: float, theta2: float) -> np.ndarray:
     """G = ∂V/∂θ for V of eq 2.40 (the g1 of eq 2.45; g2 = −m2 g L2 sin(θ1+θ2), the printed g2 copies c2)."""
-    s12 = np.sin(theta1 + theta2)
+    s12 = float(np.sin(theta1 + theta2))
     g2 = -p.m2 * p.g * p.L2 * s12
-    g1 = -(p.m1 + p.m2) * p.g * p.L1 * np.sin(theta1) + g2
+    g1 = -(p.m1 + p.m2) * p.g * p.L1 * float(np.sin(theta1)) + g2
     return np.array([g1, g2])
 
 
