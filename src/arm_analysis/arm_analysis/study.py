@@ -2,7 +2,9 @@
 
 A study (`arm sweep NAME`) offers `runs(sets) -> list[SweepRun]` and
 `summarize(reports, failures, out_dir[, sets][, progress]) -> str` (markdown; it writes what else it needs into
-out_dir; `progress(text)` is for a word every few seconds when the summary itself is long work).
+out_dir; `progress(text)` is for a word every few seconds when the summary itself is long work). It may offer
+`cost(run) -> float`, a run's expected time relative to the others: the sweep starts the costliest first. The
+reports reach `summarize` in the order of `runs`, whatever order the runs finished in.
 """
 from __future__ import annotations
 

@@ -409,6 +409,9 @@ def run_sweep(name: str, out_dir: Path, jobs: int | None = None, sets: dict | No
         else:
             reports[r.name] = rep
             ledger.entries[r.name] = {**rep["sweep_run"], "skipped": True}
+    # The costliest runs first (a study's own estimate, else its order): the sweep then ends on short runs,
+    # not on one long run with the other workers idle.
+    todo.sort(key=lambda r: -getattr(sweep, "cost", lambda run: 1.0)(r))
     if len(todo) < len(runs):
         progress(f"{len(runs) - len(todo)} of {len(runs)} runs already complete in {results} (same settings and "
                  f"code {version}): skipped")
@@ -444,6 +447,7 @@ def run_sweep(name: str, out_dir: Path, jobs: int | None = None, sets: dict | No
     failures = {n: e["problem"] for n, e in ledger.entries.items() if e["status"] == "failed"}
     if results != out_dir:
         _links(out_dir, results, reports)
+    reports = {r.name: reports[r.name] for r in runs if r.name in reports}   # the study's order, not the finishing one
     progress(f"writing the summary of {len(reports)} reports to {out_dir / 'summary.md'}...")
     summary = _write_summary(sweep, name, runs, reports, failures, ledger, out_dir, results, sets, version,
                              jobs_used, wall, where, interrupted, progress)
@@ -482,7 +486,7 @@ def _drive(client, todo, hashes, version, results, plots, jobs, stop, stop_name,
             submit(queue.pop(0))
         finished = [f for f in pending if f.done()]
         if not finished:
-            time.sleep(0.2)
+            _wait_for_one(pending, 0.2)   # a run's end frees its worker at once (and a signal is seen soon)
             continue
         for future in finished:
             run = pending.pop(future)
@@ -506,6 +510,15 @@ def _drive(client, todo, hashes, version, results, plots, jobs, stop, stop_name,
             progress(f"{ledger.line(len(pending))} {run.name}: {said} ({result.get('wall_s', 0):.1f} s"
                      + (f" on {result['host']}, worker {result['worker']}" if result.get("host") else "") + ")")
     return interrupted_at is not None
+
+
+def _wait_for_one(futures, timeout_s: float) -> None:
+    """Until one of `futures` is done, or `timeout_s`."""
+    from distributed import wait
+    try:
+        wait(list(futures), timeout=timeout_s, return_when="FIRST_COMPLETED")
+    except TimeoutError:
+        pass
 
 
 def _write_summary(sweep, name, runs, reports, failures, ledger, out_dir, results, sets, version, jobs, wall,

@@ -21,6 +21,7 @@ from arm_analysis.flex2.published import TABLE3
 from arm_analysis.study import SweepRun
 
 CONTROLLERS = ("pd", "pd_ff", "pid_ff")
+CONTROLLER_COST = {"pd": 1.0, "pd_ff": 1.15, "pid_ff": 1.3}   # Flex2Study.cost
 CASES = ((1.0, 0.05), (1.0, 0.10), (0.1, 0.10), (0.1, 0.05))   # sections 3.2–3.5, Tables 4–7
 POINT = ("point", 1.0, 0.8)
 STUDY_KEYS = ("variants", "redesign", "implementability")
@@ -73,6 +74,11 @@ class Flex2Study:
                                          {"variant": variant, "feedforward": feedforward, "m2": m2, "L2": L2,
                                           "controller": "pd_ff", "gains": "lqr", **common}))
         return runs
+
+    def cost(self, run: SweepRun) -> float:
+        """A run's stepping time relative to pd's (measured in one study: pd 6.0–7.1 s, pd_ff 7.3–8.2 s, pid_ff
+        8.3–9.5 s for 20 s composed; pid_ff refreshes φ at every step)."""
+        return CONTROLLER_COST.get(run.overrides.get("controller"), 1.0)
 
     def summarize(self, reports: dict, failures: dict, out_dir: Path, sets: dict | None = None,
                   progress=None) -> str:
