@@ -6,11 +6,12 @@ this process over the in-process transport; only its status page listens, on 127
 tcp://HOST:PORT`, an existing cluster whose workers run the same install (checked: their code version).
 At most `--jobs` runs are out at a time (default: the cores here, or the cluster's threads).
 
-On its worker a run is `arm run SCENARIO --out ... --set k=v ...` in its own process tree: the launcher's
+On its worker a run is `arm run SCENARIO --out ... --set k=v ...` in its own process tree, forked from a warm
+server that has the command line and matplotlib imported (arm_bringup.run_server): the launcher's
 DomainLease (flock per ROS_DOMAIN_ID, shared by every process of a machine) gives it a domain no other run on
 that machine holds. It runs in a fresh attempt folder and is moved to `<results>/<run name>/` when it ends, so
 that a retry after a worker's death never meets the files of the attempt that died; the `arm run` process
-dies with its worker thread (PR_SET_PDEATHSIG) and stops its nodes.
+dies with the server, which dies with the worker's process (PR_SET_PDEATHSIG), and stops its nodes.
 
 A run is identified by a hash of its scenario, its settings after overrides and the code version (the hash of
 the project's installed sources and the numerics libraries' versions). A run whose report.json carries the
@@ -39,6 +40,7 @@ from pathlib import Path
 
 from arm_analysis.report_writer import null_non_finite
 from arm_analysis.study import SweepRun
+from arm_bringup import run_server
 from arm_common import scenarios, system
 from arm_common.errors import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_NODE_FAILED
 
@@ -155,7 +157,7 @@ def _child_environment() -> dict:
     env = dict(os.environ)
     env.pop("ARM_ROS_DOMAIN_ID", None)   # every run leases its own domain (arm run would take the user's)
     env.pop("ROS_DOMAIN_ID", None)
-    env["ARM_SWEEP_PARENT"] = str(os.getpid())
+    env["ARM_SWEEP_PARENT"] = str(os.getpid())   # a run started cold dies with this process
     return env
 
 
@@ -202,25 +204,23 @@ def execute_run(run: SweepRun, results: str, run_hash_: str, version: str, plots
     attempt_root = results_dir / ATTEMPTS / f"{run.name}-{uuid.uuid4().hex[:8]}"
     attempt_root.mkdir(parents=True)
     bag, log = attempt_root / run.name, attempt_root / "arm_run.log"
-    cmd = [sys.executable, "-m", "arm_bringup.sweep", "run", run.scenario, "--out", str(bag)]
+    argv = ["run", run.scenario, "--out", str(bag)]
     for k, v in run.overrides.items():
-        cmd += ["--set", f"{k}={set_text(k, v)}"]
+        argv += ["--set", f"{k}={set_text(k, v)}"]
     if not plots:
-        cmd.append("--no-plots")
+        argv.append("--no-plots")
     started = time.time()
     interrupted = False
-    with open(log, "wb") as out:
-        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                env=_child_environment(), start_new_session=True)
-        # Wait on the process itself (its end frees the worker at once), asking for a stop every 0.5 s.
-        while True:
-            try:
-                code = proc.wait(timeout=0.5)
-                break
-            except subprocess.TimeoutExpired:
-                if not interrupted and stop.is_set():
-                    interrupted = True
-                    proc.send_signal(signal.SIGINT)
+    proc = run_server.start(argv, log, _child_environment())
+    # Wait on the process itself (its end frees the worker at once), asking for a stop every 0.5 s.
+    while True:
+        proc.join(timeout=0.5)
+        if proc.exitcode is not None:
+            code = proc.exitcode
+            break
+        if not interrupted and stop.is_set():
+            interrupted = True
+            os.kill(proc.pid, signal.SIGINT)
     ended = time.time()
     interrupted = interrupted or code == EXIT_INTERRUPTED
     report_file = bag / "report.json"
@@ -244,19 +244,6 @@ def execute_run(run: SweepRun, results: str, run_hash_: str, version: str, plots
     _place(bag, results_dir / run.name, run_hash_)
     shutil.rmtree(attempt_root, ignore_errors=True)
     return {**mark, "report": report}
-
-
-def _child_main(argv: list[str]) -> int:
-    """`python -m arm_bringup.sweep run ...`: `arm run` that dies with the worker thread that started it."""
-    try:
-        import ctypes
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)   # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass   # not Linux: the run outlives a killed worker, and its retry still gets a fresh folder
-    if os.environ.get("ARM_SWEEP_PARENT") and os.getppid() != int(os.environ["ARM_SWEEP_PARENT"]):
-        return EXIT_INTERRUPTED   # the worker died before the signal was armed
-    from arm_bringup.cli import main
-    return main(argv)
 
 
 # -- the sweep --------------------------------------------------------------------------------------------
@@ -626,8 +613,3 @@ def sweep_exit_code(entries: dict) -> int:
     failed = [e for e in entries.values() if e["status"] == "failed" and e.get("exit_code") not in FINAL_EXIT_CODES]
     return EXIT_NODE_FAILED if failed else 0   # as `arm run` exits when a node fails
 
-
-if __name__ == "__main__":
-    if sys.argv[1:2] == ["run"]:
-        sys.exit(_child_main(sys.argv[1:]))
-    sys.exit(f"usage: python -m arm_bringup.sweep run SCENARIO ... (what a sweep's worker starts; use `arm sweep`)")
