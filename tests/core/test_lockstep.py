@@ -29,6 +29,20 @@ def test_a_newer_complete_stamp_drops_older_incomplete_ones():
     assert list(j.pending) == [3]    # the step and the older one gone, the newer one still waits
 
 
+def test_a_step_completed_beside_one_newer_step_leaves_that_one_waiting():
+    """Two steps pending (the fast path clears only a lone one): the newer keeps its half."""
+    j = StampJoin(("a", "b"))
+    j.add("a", 1, 1)
+    j.add("a", 2, 2)
+    assert j.add("b", 1, 1)[0] == "complete"
+    assert list(j.pending) == [2] and j.add("b", 2, 2) == ("complete", {"a": 2, "b": 2})
+
+
+def test_the_required_inputs_keep_their_order():
+    """The driver subscribes to, and its watchdog names, the inputs in the order they were given."""
+    assert StampJoin(("state", "feedback", "feedforward")).required == ("state", "feedback", "feedforward")
+
+
 def test_a_long_run_of_answered_steps_leaves_nothing_waiting():
     """Steps answered one after another: none stays pending, so none is ever dropped as incomplete."""
     j = StampJoin(("state", "reference"))
