@@ -145,6 +145,45 @@ def test_a_layout_is_found_once_then_recognised():
     assert len(found) == 1
 
 
+@pytest.mark.parametrize("counts", [(2, 3, 4), (0, 5, 1), (3, 0, 0), (0, 0, 0)])
+def test_a_writer_of_one_flat_array_writes_what_the_reference_serialiser_does(counts):
+    """JointStateWriter: position, velocity and effort back to back in one array (unequal lengths, so that no
+    split can stand in for another)."""
+    names = tuple(f"n{i}" for i in range(max(counts)))
+    flat = np.random.default_rng(sum(counts)).normal(size=sum(counts))
+    pos, vel, eff = np.split(flat, np.cumsum(counts)[:2])
+    ours = cdr.JointStateWriter(names, counts)(3_000_000_007, flat)
+    assert ours == reference_joint_state(3_000_000_007, names, pos, vel, eff)
+    assert ours == cdr.encode_joint_state(3_000_000_007, names, pos, vel, eff)
+
+
+def test_a_writer_refuses_a_flat_array_of_another_length():
+    write = cdr.JointStateWriter(("a", "b"), (2, 2, 1))
+    with pytest.raises(ValueError) as err:
+        write(0, np.zeros(4))
+    assert str(err.value) == "expected 5 values, got 4"
+
+
+def test_a_reader_keeps_at_most_16_layouts_of_one_length():
+    """A topic whose layout keeps changing (names of one length) is parsed afresh, not cached without end."""
+    parsed = []
+
+    def layout_of(data):
+        parsed.append(data)
+        return cdr.joint_state_layout(data)
+
+    read = cdr.Reader(layout_of, cdr.JointStateData)
+    messages = [cdr.encode_joint_state(0, (f"j{i:02d}",), [float(i)]) for i in range(cdr.LayoutCache.LIMIT + 1)]
+    assert len({len(m) for m in messages}) == 1 and cdr.LayoutCache.LIMIT == 16
+    for i, data in enumerate(messages):
+        assert read(data).name == (f"j{i:02d}",)
+    assert len(parsed) == 17
+    read(messages[15])
+    assert len(parsed) == 17    # the 16th layout is kept
+    read(messages[16])
+    assert len(parsed) == 18    # the 17th is not: parsed again
+
+
 def test_readers_of_one_bytes_object_share_its_decoding_and_a_copy_is_decoded_again():
     # A container hands every reader of a topic the publisher's bytes object (arm_common.intra_process).
     data = cdr.encode_joint_state(7, ("j1", "j2"), [1.0, 2.0])

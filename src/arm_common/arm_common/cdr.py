@@ -170,7 +170,6 @@ class _Template:
             pieces.append(template[start:offset])
             start = offset + size
         self.pieces = (*pieces, template[start:])
-        self.arrays = arrays
 
     def join(self, t_ns: int, *payloads: bytes) -> bytes:
         """The message stamped `t_ns`, with each array's little-endian doubles in field order."""
@@ -263,9 +262,8 @@ class LayoutCache:
             if structure_of(data) == parts:
                 return layout
         layout = checked_layout(self._layout_of, data)
-        # One C call slices out every structure range (a message is read at every step of every reader); the
-        # empty slice last makes it a tuple for a single range too.
-        structure_of = itemgetter(*(slice(a, b) for a, b in layout.structure()), slice(0, 0))
+        # One C call slices out every structure range (a message is read at every step of every reader).
+        structure_of = itemgetter(*(slice(a, b) for a, b in layout.structure()))
         entries = self._known.setdefault(len(data), [])
         if len(entries) < self.LIMIT:
             entries.append((layout, structure_of, structure_of(data)))
