@@ -1,4 +1,5 @@
-"""What identifies a sweep's run (its hash), what counts as done, and the strict summary JSON (no cluster here)."""
+"""What identifies a sweep's run (its hash), what counts as done, the order the runs go out and reach the
+study in, and the strict summary JSON (no cluster here)."""
 import json
 import math
 
@@ -64,3 +65,23 @@ def test_a_diverged_run_is_a_result_and_a_failed_run_fails_the_sweep():
     assert sweep_exit_code(done) == 0
     assert sweep_exit_code({**done, "c": {"status": "failed", "exit_code": 4}}) == 4
     assert sweep_exit_code({**done, "d": {"status": "failed", "exit_code": None}}) == 4   # its worker kept dying
+
+
+def test_the_costliest_runs_go_out_first_and_equal_costs_keep_the_studys_order():
+    from arm_analysis.flex2.study import SWEEP as flex2_study
+    runs = flex2_study.runs({"variants": "published", "redesign": "false"})
+    order = [r.overrides["controller"] for r in sweep.submission_order(flex2_study, runs)]
+    assert order == ["pid_ff"] * 5 + ["pd_ff"] * 5 + ["pd"] * 5
+    ordered = sweep.submission_order(flex2_study, runs)
+    assert [r.name for r in ordered if r.overrides["controller"] == "pd"] == \
+        [r.name for r in runs if r.overrides["controller"] == "pd"]
+
+    class NoEstimate:   # a study without cost(run): its own order
+        pass
+    assert sweep.submission_order(NoEstimate(), runs) == runs
+
+
+def test_the_study_gets_the_reports_in_its_order_whatever_order_they_finished_in():
+    runs = [SweepRun(n, "flex2-point") for n in ("a", "b", "c")]
+    finished = {"c": 3, "a": 1}
+    assert list(sweep.in_study_order(runs, finished).items()) == [("a", 1), ("c", 3)]

@@ -396,9 +396,7 @@ def run_sweep(name: str, out_dir: Path, jobs: int | None = None, sets: dict | No
         else:
             reports[r.name] = rep
             ledger.entries[r.name] = {**rep["sweep_run"], "skipped": True}
-    # The costliest runs first (a study's own estimate, else its order): the sweep then ends on short runs,
-    # not on one long run with the other workers idle.
-    todo.sort(key=lambda r: -getattr(sweep, "cost", lambda run: 1.0)(r))
+    todo = submission_order(sweep, todo)
     if len(todo) < len(runs):
         progress(f"{len(runs) - len(todo)} of {len(runs)} runs already complete in {results} (same settings and "
                  f"code {version}): skipped")
@@ -434,7 +432,7 @@ def run_sweep(name: str, out_dir: Path, jobs: int | None = None, sets: dict | No
     failures = {n: e["problem"] for n, e in ledger.entries.items() if e["status"] == "failed"}
     if results != out_dir:
         _links(out_dir, results, reports)
-    reports = {r.name: reports[r.name] for r in runs if r.name in reports}   # the study's order, not the finishing one
+    reports = in_study_order(runs, reports)
     progress(f"writing the summary of {len(reports)} reports to {out_dir / 'summary.md'}...")
     summary = _write_summary(sweep, name, runs, reports, failures, ledger, out_dir, results, sets, version,
                              jobs_used, wall, where, interrupted, progress)
@@ -497,6 +495,18 @@ def _drive(client, todo, hashes, version, results, plots, jobs, stop, stop_name,
             progress(f"{ledger.line(len(pending))} {run.name}: {said} ({result.get('wall_s', 0):.1f} s"
                      + (f" on {result['host']}, worker {result['worker']}" if result.get("host") else "") + ")")
     return interrupted_at is not None
+
+
+def submission_order(sweep, runs: list[SweepRun]) -> list[SweepRun]:
+    """The costliest runs first (the study's own `cost(run)`, else its order): the sweep then ends on short
+    runs, not on one long run with the other workers idle."""
+    cost = getattr(sweep, "cost", lambda run: 1.0)
+    return sorted(runs, key=lambda run: -cost(run))
+
+
+def in_study_order(runs: list[SweepRun], reports: dict) -> dict:
+    """The reports by the study's order of runs, not the order they finished in (the tables' columns follow it)."""
+    return {run.name: reports[run.name] for run in runs if run.name in reports}
 
 
 def _wait_for_one(futures, timeout_s: float) -> None:
