@@ -19,9 +19,9 @@ import sys
 import threading
 from pathlib import Path
 
-# What every run imports before it draws its figures (a system's own report module loads in the run).
-PRELOAD = ["arm_bringup.cli", "arm_analysis.load", "arm_analysis.report_writer", "matplotlib.figure",
-           "matplotlib.backends.backend_agg"]
+# What every run imports before it draws its figures (the command line brings the report writer; a system's own
+# report module loads in the run).
+PRELOAD = ["arm_bringup.cli", "arm_analysis.load", "matplotlib.figure", "matplotlib.backends.backend_agg"]
 
 _context = None
 _context_lock = threading.Lock()   # the sweep's worker threads start runs at once

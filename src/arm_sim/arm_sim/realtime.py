@@ -78,7 +78,7 @@ class RealtimeLoop:
     def __init__(self, Ts: float, n_motors: int):
         self.Ts, self.n_motors = Ts, n_motors
         self.timing = LoopTiming(Ts)
-        self.next: tuple[MotorLaw, list[str]] | None = None   # the step's command and the nodes it flags
+        self.next: tuple[MotorLaw, tuple[str, ...]] | None = None   # the step's command and the nodes it flags
         self.held: MotorLaw | None = None                     # the last law applied
 
     def command(self, step: int, law: MotorLaw, flagged: tuple[str, ...], wall: float, current_step: int) -> bool:
