@@ -31,6 +31,7 @@ from pathlib import Path
 
 import yaml
 
+from arm_bringup import container_fork
 from arm_bringup import layout as process_layout
 from arm_bringup.supervision import (SHUTDOWN, STOP_TIMEOUT_S, ProcessWatch, SimLog,
                                      describe_exit, hang_message, is_stopped, stopped_processes)
@@ -286,12 +287,15 @@ def _launch_claimed(nodes, bag_dir: Path, run_info: dict, progress, domain, layo
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     t0 = time.monotonic()
 
-    def start(name: str, group: tuple, cmd: list[str]) -> None:
+    def start(name: str, group: tuple, cmd: list[str], manifest: Path | None = None) -> None:
         log, exit_file = work / "logs" / f"{name}.log", work / "exit_codes" / name
-        with open(log, "wb") as out:
-            popen = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT,
-                                     env={**env, EXIT_CODE_FILE_VARIABLE: str(exit_file)},
-                                     start_new_session=True, stdin=subprocess.DEVNULL)
+        process_env = {**env, EXIT_CODE_FILE_VARIABLE: str(exit_file)}
+        if manifest is not None and container_fork.available():
+            popen = container_fork.start(manifest, log, process_env)
+        else:
+            with open(log, "wb") as out:
+                popen = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=process_env,
+                                         start_new_session=True, stdin=subprocess.DEVNULL)
         procs.append(Proc(name, group, popen, log, exit_file=exit_file))
 
     try:
@@ -306,6 +310,7 @@ def _launch_claimed(nodes, bag_dir: Path, run_info: dict, progress, domain, layo
                 spec = specs[name]
                 cmd = [str(find_executable(spec.package, spec.executable)), "--ros-args", "-r",
                        f"__node:={spec.name}", "--params-file", str(params[name])]
+                manifest = None
             else:
                 for n in group:   # as a lone node would be looked up: a missing one stops the launch here
                     find_executable(specs[n].package, specs[n].executable)
@@ -313,7 +318,7 @@ def _launch_claimed(nodes, bag_dir: Path, run_info: dict, progress, domain, layo
                 manifest.parent.mkdir(exist_ok=True)
                 manifest.write_text(json.dumps([manifest_entry(specs[n], params[n]) for n in group], indent=2))
                 cmd = [str(find_executable("arm_bringup", "composed")), "--manifest", str(manifest)]
-            start(name, group, cmd)
+            start(name, group, cmd, manifest)
         (work / "pids.json").write_text(json.dumps({p.name: p.popen.pid for p in procs}))
         sim = next(p for p in procs if order[-1].name in p.nodes)
         rec = next(p for p in procs if order[0].name in p.nodes)

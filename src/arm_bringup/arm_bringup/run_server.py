@@ -17,11 +17,19 @@ import signal
 import subprocess
 import sys
 import threading
+import warnings
 from pathlib import Path
 
+from arm_bringup import container_fork
+
 # What every run imports before it draws its figures (the command line brings the report writer; a system's own
-# report module loads in the run).
-PRELOAD = ["arm_bringup.cli", "arm_analysis.load", "matplotlib.figure", "matplotlib.backends.backend_agg"]
+# report module loads in the run), and what its containers load (they start as forks: container_fork).
+PRELOAD = ["arm_bringup.run_server", "arm_bringup.cli", "arm_analysis.load", "matplotlib.figure",
+           "matplotlib.backends.backend_agg", "arm_bringup.warm_containers"]
+# multiprocessing prepares each forked run by running the sweep's main module (`python -m arm_bringup.cli`) again
+# as `__mp_main__`; the server has it imported, which runpy would warn about on the sweep's stderr once a run.
+# This module is preloaded, so the server holds the filter and its forks inherit it.
+warnings.filterwarnings("ignore", message=r"'arm_bringup\.cli' found in sys\.modules", category=RuntimeWarning)
 
 _context = None
 _context_lock = threading.Lock()   # the sweep's worker threads start runs at once
@@ -69,17 +77,8 @@ class _Cold:
 
 def _forked(argv: list[str], log: str, env: dict) -> None:
     parent = os.getppid()
-    os.setsid()
-    out = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
-    null = os.open(os.devnull, os.O_RDONLY)
-    for fd, target in ((null, 0), (out, 1), (out, 2)):
-        os.dup2(fd, target)
-    os.close(out)
-    os.close(null)
-    os.environ.clear()
-    os.environ.update(env)
-    signal.signal(signal.SIGINT, signal.default_int_handler)   # the launcher stops the run's nodes on it
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    container_fork.detach(Path(log), env, append=True)   # the launcher stops the run's nodes on SIGINT
+    container_fork.enable()
     _arm(argv, parent)
 
 
