@@ -1,7 +1,6 @@
 """A container forked from a warm `arm run` as the launcher sees it: the Popen surface it uses, and when it forks."""
 import os
 import signal
-import subprocess
 import threading
 import time
 
@@ -32,17 +31,6 @@ def test_a_signal_that_ends_it_is_a_negative_code_as_popen_gives():
     assert process.poll() is None
     os.kill(process.pid, signal.SIGTERM)
     assert process.wait() == -signal.SIGTERM
-
-
-def test_wait_with_a_timeout_raises_as_popen_does_while_it_runs():
-    process = _child(lambda: time.sleep(30))
-    try:
-        with pytest.raises(subprocess.TimeoutExpired):
-            process.wait(timeout=0.05)
-        assert process.returncode is None
-    finally:
-        os.kill(process.pid, signal.SIGKILL)
-        assert process.wait(timeout=5) == -signal.SIGKILL
 
 
 def test_only_an_enabled_single_threaded_launcher_forks(monkeypatch):

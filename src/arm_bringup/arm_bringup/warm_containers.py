@@ -11,15 +11,15 @@ import contextlib
 import io
 import sys
 
+import rclpy.experimental  # noqa: F401 - the container's executor
+
+from arm_bringup import composed  # noqa: F401 - the container
+from arm_common import system
+from arm_common.scenarios import load
+
 
 def warm() -> list[str]:
     """Warm every registered system; returns what could not be warmed, a sentence each."""
-    import rclpy.experimental  # noqa: F401 - the container's executor
-
-    from arm_bringup import composed  # noqa: F401
-    from arm_common import system
-    from arm_common.scenarios import load
-
     failed = []
     for name, chosen in system.registry().items():
         if chosen.conformance is None:
@@ -35,7 +35,6 @@ def warm() -> list[str]:
 
 
 def _warm_system(chosen, settings: dict) -> None:
-    from arm_common import system
     specs = chosen.resolve(settings)
     for spec in specs:
         system.node_factory(spec.package, spec.executable)
