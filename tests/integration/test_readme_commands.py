@@ -212,7 +212,7 @@ def test_a_block_that_needs_other_machines(prefix):
 
 def test_the_environment_line_then_the_python_commands_of_the_readme(tmp_path):
     """`eval "$(./arm env)"` then `arm list`, and the README's Python commands, in a fresh shell."""
-    written = ["arm list", "python benchmarks/middleware_floor.py",
+    written = ["arm list", "python benchmarks/middleware_floor.py", "python benchmarks/realtime_floor.py",
                "python -m arm_bringup.params_export flex2-point src/arm_bringup/params/flex2-point",
                "python -m arm_bringup.params_doc docs/parameters.md"]
     for command in written:
@@ -220,9 +220,11 @@ def test_the_environment_line_then_the_python_commands_of_the_readme(tmp_path):
     export = tmp_path / "params"
     proc = run_block(["arm list",
                       "python benchmarks/middleware_floor.py --seconds 1 --variants chain_only",
+                      "python benchmarks/realtime_floor.py --seconds 0.5 --rounds 1",
                       f"python -m arm_bringup.params_export flex2-point {export}",
                       f"python -m arm_bringup.params_doc {tmp_path / 'parameters.md'}"], tmp_path)
     assert "flex2-point" in proc.stdout and "chain_only" in proc.stdout
+    assert "alone" in proc.stdout and "beside Python" in proc.stdout and "(of 500)" in proc.stdout
     # What they wrote (that the committed files equal it is test_parameters_doc's and the launch tests' check).
     assert {p.name for p in export.glob("*.yaml")} >= {"sim.yaml", "lqr_pid.yaml", "current_driver.yaml"}
     assert "| `Ts` |" in (tmp_path / "parameters.md").read_text()

@@ -5,7 +5,9 @@ sizes and executor loop with every computation taken out), measured in the same 
 numpy-only floor (the same core objects, no middleware, imports apart); each process's peak RSS and CPU per
 step; the analysis time and memory of the distributed run's recording; and, per layout, a real-time run of
 the sampled loop at Ts = 1 ms (`clock=realtime`): its commands on time, late, too late and lost, the mean step
-period and the tick jitter's p99 (`--realtime-seconds 0` leaves it out).
+period and the tick jitter's p99, beside the machine's own floor: how late an empty 1 kHz loop with the same
+measures is woken, alone and beside a busy Python thread (`benchmarks/realtime_floor.py`); `--realtime-seconds
+0` leaves them out.
 
 Figures only, never pass/fail: the machine is shared and noisy, so compare the ratios within one run.
 """
@@ -30,6 +32,7 @@ LAYOUTS = ("distributed", "composed", "containers")
 CEILING_VARIANT = {"distributed": "full", "composed": "composed", "containers": "containers"}
 # benchmarks/ of the source checkout this package is (symlink-)installed from.
 MIDDLEWARE_FLOOR = Path(__file__).resolve().parents[3] / "benchmarks" / "middleware_floor.py"
+REALTIME_FLOOR = MIDDLEWARE_FLOOR.with_name("realtime_floor.py")
 
 
 def arm_run(out: Path, settings: dict) -> subprocess.CompletedProcess:
@@ -108,6 +111,15 @@ def ceilings(seconds: float) -> dict:
     return {layout: by_variant[CEILING_VARIANT[layout]] for layout in LAYOUTS}
 
 
+def realtime_floor(seconds: float) -> dict:
+    """The wake-up lateness of an empty 1 kHz loop with the sim's measures, alone and beside a busy Python
+    thread (realtime_floor.py): the machine's share of the real-time figures."""
+    out = subprocess.run([sys.executable, str(REALTIME_FLOOR), "--json", "--seconds", str(seconds), "--rounds", "1"],
+                         check=True, capture_output=True, text=True)
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    return {"refused": result["refused"], **{name: runs[0] for name, runs in result["runs"].items()}}
+
+
 def floor(duration: float, controller: str) -> float:
     settings = load("flex2-point").with_overrides({"duration": duration, "controller": controller}).settings
     simulate("flex2", {**settings, "duration": 10 * settings["Ts"]})   # the imports and the gain design apart
@@ -143,6 +155,10 @@ def bench(duration: float, repeat: int, controller: str, ceiling_seconds: float,
             say(f"a {realtime_seconds:g} s real-time run at Ts = 1 ms, {layout} layout...")
             realtime[layout] = realtime_run(Path(tmp) / f"realtime_{i}", {**REALTIME_MEASURES, "layout": layout,
                                                                          "duration": realtime_seconds})
+        if realtime_seconds > 0:
+            say(f"the machine's real-time floor: an empty 1 kHz loop, {realtime_seconds:g} s alone and as long "
+                "beside a busy Python thread...")
+        machine = realtime_floor(realtime_seconds) if realtime_seconds > 0 else {}
         errors = [json.loads((Path(tmp) / f"{layout}0" / "report.json").read_text())["errors"] for layout in LAYOUTS]
     med = statistics.median
     floor_steps_per_s = med(flo)
@@ -160,7 +176,8 @@ def bench(duration: float, repeat: int, controller: str, ceiling_seconds: float,
     composed["ratio_to_bound"] = composed["steps_per_s"] / composed["bound_steps_per_s"]
     out = {"layouts": layouts, "floor_steps_per_s": floor_steps_per_s, "floor_runs": flo,
            "duration_s": duration, "controller": controller, "repeat": repeat, "ceiling_seconds": ceiling_seconds,
-           "analysis": analysis, "identical_reports": all(e == errors[0] for e in errors), "realtime": realtime}
+           "analysis": analysis, "identical_reports": all(e == errors[0] for e in errors), "realtime": realtime,
+           "realtime_floor": machine}
     # The flat figures of earlier versions, for scripts that read them.
     out.update(distributed_steps_per_s=layouts["distributed"]["steps_per_s"],
                composed_steps_per_s=composed["steps_per_s"],
@@ -215,4 +232,12 @@ def main(argv=None) -> int:
         print(f"  real time at Ts = {f['Ts']:g} s, {layout}: {f['steps']} steps, on time {f['on_time']}, late "
               f"{f['late']}, too late {f['too_late']}, lost {f['lost']}; period mean {f['period_mean_ms']:.4f} ms, "
               f"tick jitter p99 {f['jitter_p99_ms']:.4f} ms (exit {f['exit_code']})")
+    for name, f in r["realtime_floor"].items():
+        if name == "refused":
+            continue
+        counts = ", ".join(f"{n} later than {k}" for k, n in f["later_than"].items())
+        print(f"  the machine's floor, an empty 1 kHz loop {name}: woken late by p50 {f['late_ms']['p50']:.3f}, "
+              f"p99 {f['late_ms']['p99']:.3f}, max {f['late_ms']['max']:.3f} ms; {counts} (of {f['ticks']} ticks)")
+    for sentence in r["realtime_floor"].get("refused", []):
+        print(f"  the machine refused: {sentence}")
     return 0

@@ -1,0 +1,117 @@
+"""The machine's own real-time floor: how late a thread that does nothing but wake up at 1 kHz is woken. Run:
+    eval "$(./arm env)"; python benchmarks/realtime_floor.py [--seconds 20] [--Ts 0.001] [--rounds 2]
+
+The yardstick of the real-time figures, as middleware_floor.py is of the lockstep ones: a stack cannot hold
+its period better than an empty loop on the same machine. Each loop is the sim's own clock thread
+(`arm_sim.tick_clock.TickClock`) with every measure `arm bench` gives the sim (SCHED_FIFO 80, CPU 1, the
+garbage collector off, the switch interval at Ts/10); its tick only notes how long after its deadline it
+runs: the operating system's wake-up, the virtual CPU's own stalls, and the interpreter's lock (GIL) when
+another thread holds it. Two loops, interleaved over the rounds:
+- alone: the process has no other thread;
+- beside Python: another thread of the process runs pure Python without a pause, as the executor thread
+  of a busy composed run can (the tick then waits for the GIL as long as the switch interval lets it).
+
+It prints, for each, the wake-up lateness's percentiles and how many ticks came later than 0.25, 0.5 and 1
+period: a tick woken later than the slack its step leaves makes that step's command too late, whatever the
+stack does. Figures only, never pass/fail; `--json` prints them as one object.
+"""
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import sys
+import threading
+import time
+
+import numpy as np
+
+from arm_sim.tick_clock import TickClock, switch_interval_for
+
+PRIORITY, CPU = 80, 1            # what `arm bench` gives the sim's clock thread (REALTIME_MEASURES)
+THRESHOLDS = (0.25, 0.5, 1.0)    # lateness counted above these fractions of the period
+
+
+def wake_lateness(seconds: float, Ts: float, beside_python: bool) -> tuple[np.ndarray, list[str]]:
+    """Every tick's lateness (s) of one loop of `seconds`, and what the machine refused of the measures."""
+    ticks = int(round(seconds / Ts))
+    late = np.empty(ticks)
+    done = threading.Event()
+    count = 0
+    refused: list[str] = []
+
+    def on_tick():
+        nonlocal count, deadline
+        late[count] = time.monotonic() - deadline
+        count += 1
+        if count == ticks:
+            done.set()
+            return None
+        deadline += Ts
+        now = time.monotonic()
+        if now >= deadline:   # the clock skips the ticks an overrun missed: follow it to the one it sleeps to
+            deadline += ((now - deadline) // Ts + 1) * Ts
+        return deadline
+
+    stop_busy = threading.Event()
+
+    def busy():   # pure Python, never blocking: the GIL is only given up when the switch interval asks
+        x = 0
+        while not stop_busy.is_set():
+            for i in range(1000):
+                x += i
+    worker = threading.Thread(target=busy, daemon=True) if beside_python else None
+    if worker is not None:
+        worker.start()
+    gc.disable()
+    clock = TickClock(on_tick, Ts, priority=PRIORITY, cpu=CPU, switch_interval_s=switch_interval_for(Ts),
+                      on_refused=refused.append)
+    deadline = time.monotonic() + 0.05
+    clock.start(deadline)
+    done.wait(seconds * 4 + 5)
+    clock.stop()
+    gc.enable()
+    stop_busy.set()
+    if worker is not None:
+        worker.join()
+    return late[:count], refused
+
+
+def summary(late: np.ndarray, Ts: float) -> dict:
+    """The lateness's percentiles (ms) and the ticks later than each threshold (fractions of Ts)."""
+    return {"ticks": int(late.size),
+            "late_ms": {name: round(1e3 * float(np.percentile(late, q)), 4)
+                        for name, q in (("p50", 50), ("p99", 99), ("p99.9", 99.9), ("max", 100))},
+            "later_than": {f"{t:g} Ts": int(np.count_nonzero(late > t * Ts)) for t in THRESHOLDS}}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seconds", type=float, default=20.0)
+    ap.add_argument("--Ts", type=float, default=0.001)
+    ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args(argv)
+    runs: dict[str, list[dict]] = {"alone": [], "beside Python": []}
+    refusals: set[str] = set()
+    for _ in range(a.rounds):
+        for name in runs:
+            late, refused = wake_lateness(a.seconds, a.Ts, beside_python=name == "beside Python")
+            runs[name].append(summary(late, a.Ts))
+            refusals.update(refused)
+    if a.json:
+        print(json.dumps({"Ts": a.Ts, "seconds": a.seconds, "refused": sorted(refusals), "runs": runs}))
+        return 0
+    print(f"wake-up lateness of an empty 1/Ts loop, Ts = {1e3 * a.Ts:g} ms, {a.seconds:g} s a run")
+    for sentence in sorted(refusals):
+        print(f"  (the machine refused: {sentence})")
+    for name, figures in runs.items():
+        for f in figures:
+            counts = ", ".join(f"> {k}: {n}" for k, n in f["later_than"].items())
+            pct = ", ".join(f"{k} {v:.3f}" for k, v in f["late_ms"].items())
+            print(f"  {name:14s} {pct} ms; ticks {counts} (of {f['ticks']})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
