@@ -3,7 +3,7 @@
 
 The yardstick of the real-time figures, as middleware_floor.py is of the lockstep ones: a stack cannot hold
 its period better than an empty loop on the same machine. Each loop is the sim's own clock thread
-(`arm_sim.tick_clock.TickClock`) with every measure `arm bench` gives the sim (SCHED_FIFO 80, CPU 1, the
+(`arm_sim.tick_clock.TickClock`) with every measure `arm bench` gives the sim (SCHED_FIFO 80, CPU 1 or `--cpu`, the
 garbage collector off, the switch interval at Ts/10); its tick only notes how long after its deadline it
 runs: the operating system's wake-up, the virtual CPU's own stalls, and the interpreter's lock (GIL) when
 another thread holds it. Two loops, interleaved over the rounds:
@@ -32,7 +32,7 @@ PRIORITY, CPU = 80, 1            # what `arm bench` gives the sim's clock thread
 THRESHOLDS = (0.25, 0.5, 1.0)    # lateness counted above these fractions of the period
 
 
-def wake_lateness(seconds: float, Ts: float, beside_python: bool) -> tuple[np.ndarray, list[str]]:
+def wake_lateness(seconds: float, Ts: float, beside_python: bool, cpu: int = CPU) -> tuple[np.ndarray, list[str]]:
     """Every tick's lateness (s) of one loop of `seconds`, and what the machine refused of the measures."""
     ticks = int(round(seconds / Ts))
     late = np.empty(ticks)
@@ -64,7 +64,7 @@ def wake_lateness(seconds: float, Ts: float, beside_python: bool) -> tuple[np.nd
     if worker is not None:
         worker.start()
     gc.disable()
-    clock = TickClock(on_tick, Ts, priority=PRIORITY, cpu=CPU, switch_interval_s=switch_interval_for(Ts),
+    clock = TickClock(on_tick, Ts, priority=PRIORITY, cpu=cpu, switch_interval_s=switch_interval_for(Ts),
                       on_refused=refused.append)
     deadline = time.monotonic() + 0.05
     clock.start(deadline)
@@ -90,19 +90,20 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--Ts", type=float, default=0.001)
     ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--cpu", type=int, default=CPU, help="the CPU the loop is pinned to (the sim's: 1)")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
     runs: dict[str, list[dict]] = {"alone": [], "beside Python": []}
     refusals: set[str] = set()
     for _ in range(a.rounds):
         for name in runs:
-            late, refused = wake_lateness(a.seconds, a.Ts, beside_python=name == "beside Python")
+            late, refused = wake_lateness(a.seconds, a.Ts, beside_python=name == "beside Python", cpu=a.cpu)
             runs[name].append(summary(late, a.Ts))
             refusals.update(refused)
     if a.json:
-        print(json.dumps({"Ts": a.Ts, "seconds": a.seconds, "refused": sorted(refusals), "runs": runs}))
+        print(json.dumps({"Ts": a.Ts, "seconds": a.seconds, "cpu": a.cpu, "refused": sorted(refusals), "runs": runs}))
         return 0
-    print(f"wake-up lateness of an empty 1/Ts loop, Ts = {1e3 * a.Ts:g} ms, {a.seconds:g} s a run")
+    print(f"wake-up lateness of an empty 1/Ts loop on CPU {a.cpu}, Ts = {1e3 * a.Ts:g} ms, {a.seconds:g} s a run")
     for sentence in sorted(refusals):
         print(f"  (the machine refused: {sentence})")
     for name, figures in runs.items():
