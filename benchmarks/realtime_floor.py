@@ -26,9 +26,10 @@ import time
 
 import numpy as np
 
+from arm_bringup.bench import REALTIME_MEASURES
 from arm_sim.tick_clock import TickClock, switch_interval_for
 
-PRIORITY, CPU = 80, 1            # what `arm bench` gives the sim's clock thread (REALTIME_MEASURES)
+PRIORITY, CPU = REALTIME_MEASURES["realtime_priority"], REALTIME_MEASURES["realtime_cpu"]
 THRESHOLDS = (0.25, 0.5, 1.0)    # lateness counted above these fractions of the period
 
 
@@ -41,17 +42,13 @@ def wake_lateness(seconds: float, Ts: float, beside_python: bool, cpu: int = CPU
     refused: list[str] = []
 
     def on_tick():
-        nonlocal count, deadline
-        late[count] = time.monotonic() - deadline
+        nonlocal count
+        late[count] = time.monotonic() - clock.deadline
         count += 1
         if count == ticks:
             done.set()
             return None
-        deadline += Ts
-        now = time.monotonic()
-        if now >= deadline:   # the clock skips the ticks an overrun missed: follow it to the one it sleeps to
-            deadline += ((now - deadline) // Ts + 1) * Ts
-        return deadline
+        return clock.deadline + Ts   # past already (a stall): the clock skips to the grid's next one ahead
 
     stop_busy = threading.Event()
 
@@ -66,8 +63,7 @@ def wake_lateness(seconds: float, Ts: float, beside_python: bool, cpu: int = CPU
     gc.disable()
     clock = TickClock(on_tick, Ts, priority=PRIORITY, cpu=cpu, switch_interval_s=switch_interval_for(Ts),
                       on_refused=refused.append)
-    deadline = time.monotonic() + 0.05
-    clock.start(deadline)
+    clock.start(time.monotonic() + 0.05)
     done.wait(seconds * 4 + 5)
     clock.stop()
     gc.enable()

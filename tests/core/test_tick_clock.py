@@ -4,6 +4,8 @@ import sys
 import threading
 import time
 
+import pytest
+
 from arm_sim.tick_clock import TickClock, apply_scheduling, switch_interval_for
 
 
@@ -31,8 +33,11 @@ def test_an_overrun_skips_the_missed_ticks_to_the_next_deadline_ahead_on_the_gri
     period, ticks, done = 0.02, [], threading.Event()
     start = time.monotonic()
 
+    due = []
+
     def on_tick():
         ticks.append(time.monotonic())
+        due.append(clock.deadline)
         if len(ticks) == 1:
             time.sleep(2.5 * period)       # an overrun: the deadlines start + 2p and start + 3p pass meanwhile
             return start + 2 * period
@@ -46,6 +51,8 @@ def test_an_overrun_skips_the_missed_ticks_to_the_next_deadline_ahead_on_the_gri
     assert len(ticks) == 2
     # Not at once (catching up), but at start + 4p: the first deadline of the grid still ahead.
     assert ticks[1] >= start + 4 * period and ticks[1] - ticks[0] >= 2.5 * period
+    # The tick knows the deadline it was due at, the skip included.
+    assert due == pytest.approx([start + period, start + 4 * period], abs=1e-9)
 
 
 def test_what_a_tick_raises_is_kept_for_the_executor_thread():

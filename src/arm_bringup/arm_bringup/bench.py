@@ -155,10 +155,11 @@ def bench(duration: float, repeat: int, controller: str, ceiling_seconds: float,
             say(f"a {realtime_seconds:g} s real-time run at Ts = 1 ms, {layout} layout...")
             realtime[layout] = realtime_run(Path(tmp) / f"realtime_{i}", {**REALTIME_MEASURES, "layout": layout,
                                                                          "duration": realtime_seconds})
+        machine = {}
         if realtime_seconds > 0:
             say(f"the machine's real-time floor: an empty 1 kHz loop, {realtime_seconds:g} s alone and as long "
                 "beside a busy Python thread...")
-        machine = realtime_floor(realtime_seconds) if realtime_seconds > 0 else {}
+            machine = realtime_floor(realtime_seconds)
         errors = [json.loads((Path(tmp) / f"{layout}0" / "report.json").read_text())["errors"] for layout in LAYOUTS]
     med = statistics.median
     floor_steps_per_s = med(flo)

@@ -44,7 +44,8 @@ def apply_scheduling(priority: int, cpu: int) -> list[str]:
 class TickClock:
     """Calls `on_tick()` at each deadline it returns, until it returns None or `stop()` is called.
 
-    `on_tick` runs on this thread: it must take its own lock against the executor's callbacks. A deadline
+    `on_tick` runs on this thread: it must take its own lock against the executor's callbacks; `deadline` is
+    the one the running tick was due at (after any skip). A deadline
     already past when the tick is over is an overrun: the ticks it missed are skipped, to the next deadline
     `period` apart that is still ahead, as an rcl timer skips them. Catching up instead would run tick after
     tick and starve the executor thread of the GIL (its commands then never arrive: seen in one process).
@@ -59,6 +60,7 @@ class TickClock:
         self._thread: threading.Thread | None = None
         self._previous_switch_interval = sys.getswitchinterval()
         self.failure: BaseException | None = None   # what on_tick raised, for the executor thread to re-raise
+        self.deadline: float | None = None          # what the running tick was due at
 
     def start(self, first_deadline: float) -> None:
         sys.setswitchinterval(self._switch_interval_s)
@@ -86,6 +88,7 @@ class TickClock:
                 time.sleep(max(0.0, deadline - time.monotonic()))   # CPython ≥ 3.11: clock_nanosleep
                 if self._stopped.is_set():
                     return
+                self.deadline = deadline
                 deadline = self._on_tick()
         except BaseException as err:   # handed to the executor thread: a failed tick fails the node
             self.failure = err
