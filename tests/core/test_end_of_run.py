@@ -37,6 +37,17 @@ def test_composed_it_does_not_wait_for_its_neighbours_to_leave():
 
 def test_a_signal_stops_it_after_the_drain_with_exit_130():
     end = EndOfRun(RUN, wait_for_publishers=True, now=0.0)
-    end.on_signal()
+    end.on_signal(0.0)
     assert end.stop_requested and not end.may_close(0.9 * DRAIN_QUIET_S, never, never)
     assert end.may_close(1.1 * DRAIN_QUIET_S, never, never) and end.exit_code == 130
+
+
+def test_after_a_signal_the_drain_counts_from_the_signal_not_from_a_message_long_past():
+    # A recorder starved of CPU through a run's first steps has written nothing yet: what DDS queued for it
+    # must still be taken before the bag closes.
+    end = EndOfRun(RUN, wait_for_publishers=True, now=0.0)
+    end.on_signal(5.0)
+    assert not end.may_close(5.0 + 0.9 * DRAIN_QUIET_S, never, never)
+    end.last_message = 5.2                                          # a queued message is taken
+    assert not end.may_close(5.0 + 1.1 * DRAIN_QUIET_S, never, never)
+    assert end.may_close(5.2 + 1.1 * DRAIN_QUIET_S, never, never)

@@ -2,9 +2,10 @@
 
 The recording ends when the simulator has reported the end of the run (its final /diagnostics status carries
 `exit_code`) and every node of the run has left the graph, or when a signal asked it to stop. Either way it
-closes only after DRAIN_QUIET_S without a message, so that what is still queued is written first. Composed in
-one process, the publishers stay until the recorder is done, so it does not wait for them to leave. Without
-the run's node list (a bare `recorder`), any publisher of a recorded topic holds it open.
+closes only after DRAIN_QUIET_S without a message (after a signal, counted from the signal), so that what is
+still queued is written first. Composed in one process, the publishers stay until the recorder is done, so it
+does not wait for them to leave. Without the run's node list (a bare `recorder`), any publisher of a recorded
+topic holds it open.
 """
 from __future__ import annotations
 
@@ -26,8 +27,11 @@ class EndOfRun:
         if name == "sim" and "exit_code" in keys:
             self.run_ended = True
 
-    def on_signal(self) -> None:
+    def on_signal(self, now: float) -> None:
         self.interrupted = self.stop_requested = True
+        # The drain counts from the signal: a recorder starved of CPU until now has not yet taken what DDS
+        # queued for it, and its last message may be long past (a run killed in its first steps lost them).
+        self.last_message = max(self.last_message, now)
 
     def publishers_left(self, graph_nodes: Callable[[], Iterable[str]], any_publisher: Callable[[], bool]) -> bool:
         """Whether a publisher of the run is still there: a node of the run in the graph (another participant

@@ -144,7 +144,7 @@ class RecorderNode(LockstepNode):
             self.end.on_status(status.name, [v.key for v in status.values])
 
     def on_signal(self, signum=None, frame=None):
-        self.end.on_signal()
+        self.end.on_signal(time.monotonic())
 
     @property
     def stop_requested(self) -> bool:
