@@ -150,13 +150,12 @@ def bench(duration: float, repeat: int, controller: str, ceiling_seconds: float,
             flo.append(floor(duration, controller))
         say("the analysis of the distributed recording...")
         analysis = analysis_cost(Path(tmp) / "distributed0")
-        realtime = {}
-        for i, layout in enumerate(REALTIME_LAYOUTS if realtime_seconds > 0 else ()):
-            say(f"a {realtime_seconds:g} s real-time run at Ts = 1 ms, {layout} layout...")
-            realtime[layout] = realtime_run(Path(tmp) / f"realtime_{i}", {**REALTIME_MEASURES, "layout": layout,
-                                                                         "duration": realtime_seconds})
-        machine = {}
+        realtime, machine = {}, {}
         if realtime_seconds > 0:
+            for i, layout in enumerate(REALTIME_LAYOUTS):
+                say(f"a {realtime_seconds:g} s real-time run at Ts = 1 ms, {layout} layout...")
+                realtime[layout] = realtime_run(Path(tmp) / f"realtime_{i}",
+                                                {**REALTIME_MEASURES, "layout": layout, "duration": realtime_seconds})
             say(f"the machine's real-time floor: an empty 1 kHz loop, {realtime_seconds:g} s alone and as long "
                 "beside a busy Python thread...")
             machine = realtime_floor(realtime_seconds)
