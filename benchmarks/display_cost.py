@@ -17,8 +17,8 @@ import numpy as np
 from arm_common import cdr, messages, system
 from arm_common.motor_law import MotorLaw
 from arm_common.parameters import validate
-from arm_sim.display import FramePairing, display_every
-from arm_sim.markers import arm_markers, ghost_markers
+from arm_sim.display_frames import FramePairing, display_every
+from arm_sim.marker_cdr import arm_markers, ghost_markers
 from arm_sim.parameters import sim_schema
 from arm_sim.sim_loop import SimLoop
 

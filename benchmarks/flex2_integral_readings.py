@@ -1,9 +1,9 @@
-"""Every reading of flex2's integral action tried against the published tables (issue 15): prints the table.
+"""Every reading of flex2's integral action tried against the published tables: prints the table.
 
     eval "$(./arm env)"; python benchmarks/flex2_integral_readings.py [--jobs N] [--cases point,1/0.05,...]
                                                   [--readings as_run,exact,...] [--results FILE.jsonl]
 
-Control-law readings run pid_ff through the twin's loop (`arm_analysis.flex2.integral_readings`); the statistic
+Control-law readings run pid_ff through the twin's loop (`arm_flex2.studies.integral_readings`); the statistic
 readings re-read the as-run pd, pd_ff and pid_ff runs. Point case: Table 3's pid_ff e1, e3, e5, e7 beside the
 published column. Rotating cases (published values held out): pid_ff e5 and its shift from the as-run reading;
 the held-out tables put the published e5 0.0010–0.0013 rad above ours (toward zero) in every case.
@@ -17,8 +17,8 @@ import json
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
-from arm_analysis.flex2 import integral_readings as ir
-from arm_analysis.flex2.published import TABLE3
+from arm_flex2.studies import integral_readings as ir
+from arm_flex2.published_tables import TABLE3
 from arm_common.scenarios import load
 
 ROTATING = ((1.0, 0.05), (1.0, 0.10), (0.1, 0.10), (0.1, 0.05))

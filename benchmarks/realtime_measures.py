@@ -19,7 +19,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from arm_bringup.bench import REALTIME_MEASURES, realtime_run
+from arm_devtools.bench import REALTIME_MEASURES, realtime_run
 
 TIMER = {"realtime_thread": "false", "realtime_gc": "normal"}
 THREAD = {"realtime_thread": "true", "realtime_gc": "normal"}

@@ -13,8 +13,8 @@ from sensor_msgs.msg import JointState
 from arm_common import messages
 from arm_common.motor_law import MotorLaw
 from arm_common.node_runtime import RUN_QOS, LockstepNode, declare_parameters, main_for
-from arm_control.flex2.parameters import LQR_PID_PARAMETERS
-from arm_models.flex2.model import JOINT_NAMES, MOTOR_NAMES
+from arm_control.control_design import node_schema
+from arm_flex2.model import JOINT_NAMES, MOTOR_NAMES
 
 KP = 20.0   # A/rad
 KD = 2.0    # A·s/rad
@@ -32,8 +32,8 @@ def pd_gain() -> np.ndarray:
 class LinkPdNode(LockstepNode):
     def __init__(self, **node_options):
         super().__init__("link_pd", **node_options)   # the stack starts it under lqr_pid's name
-        # The stack hands this node lqr_pid's parameters; declare them all (command and Ts are the ones used).
-        self.cfg = declare_parameters(self, LQR_PID_PARAMETERS)
+        # The stack hands this node lqr_pid's parameters for flex2; declare them all (command is the one used).
+        self.cfg = declare_parameters(self, node_schema("flex2", "feedback"))
         self.gain = pd_gain()
         self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
         self.answer_state_and_reference(self.respond, self.pub.publish)

@@ -8,7 +8,6 @@
   <license>Apache-2.0</license>
 
   <exec_depend>arm_common</exec_depend>
-  <exec_depend>arm_models</exec_depend>
   <exec_depend>arm_control</exec_depend>
   <exec_depend>arm_motor_drive</exec_depend>
   <exec_depend>arm_recording</exec_depend>

@@ -3,12 +3,14 @@
 <package format="3">
   <name>arm_bringup</name>
   <version>0.1.0</version>
-  <description>Scenarios, the process launcher, the MCAP recorder, the analysis and the arm command.</description>
+  <description>The arm command, the process launcher, layouts and containers, sweeps, launch files.</description>
   <maintainer email="maintainers@arm-stack.invalid">arm stack maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>arm_common</exec_depend>
-  <exec_depend>arm_models</exec_depend>
+  <exec_depend>arm_flex2</exec_depend>
+  <exec_depend>arm_rrr</exec_depend>
+  <exec_depend>arm_rpp</exec_depend>
   <exec_depend>arm_sim</exec_depend>
   <exec_depend>arm_control</exec_depend>
   <exec_depend>arm_motor_drive</exec_depend>

@@ -11,26 +11,19 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/scenarios", glob("scenarios/*.yaml")),
         (f"share/{PACKAGE}/launch", glob("launch/*.launch.py") + glob("launch/*.launch.xml")
          + glob("launch/*.launch.yaml")),
         (f"share/{PACKAGE}/params/flex2-point", glob("params/flex2-point/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
-    description="Scenarios, the process launcher, the MCAP recorder, the analysis and the arm command.",
+    description="The arm command, the process launcher, layouts and containers, sweeps, launch files.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "arm = arm_bringup.cli:main",
             "composed = arm_bringup.composed:main",
             "foxglove_bridge = arm_bringup.foxglove_bridge:main"
-        ],
-        # The systems this package brings (arm_common.system): the one place each is registered.
-        "arm.systems": [
-            "flex2 = arm_bringup.systems.flex2:SYSTEM",
-            "rpp = arm_bringup.systems.rpp:SYSTEM",
-            "rrr = arm_bringup.systems.rrr:SYSTEM",
         ],
     },
 )

@@ -8,7 +8,6 @@
   <license>Apache-2.0</license>
 
   <exec_depend>arm_common</exec_depend>
-  <exec_depend>arm_models</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

@@ -18,13 +18,9 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "lqr_pid = arm_control.flex2.lqr_pid_node:main",
-            "feedforward = arm_control.flex2.feedforward_node:main",
-            "reference = arm_control.flex2.reference_node:main",
-            "rpp_reference = arm_control.rpp.reference_node:main",
-            "rpp_controller = arm_control.rpp.controller_node:main",
-            "rrr_reference = arm_control.rrr.reference_node:main",
-            "rrr_controller = arm_control.rrr.controller_node:main"
+            "lqr_pid = arm_control.lqr_pid_node:main",
+            "feedforward = arm_control.feedforward_node:main",
+            "reference = arm_control.reference_node:main"
         ],
     },
 )

@@ -1,42 +1,13 @@
 """Integration tests start the real executables as separate processes over real DDS (loopback only)."""
 import os
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-import yaml
 
-REPO = Path(__file__).resolve().parents[2]
-
-
-def topic_counts(bag) -> dict:
-    """Messages per topic, from the bag's metadata.yaml (checked against the MCAP by `validate_bag`)."""
-    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    return {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
-
-
-def recorded_joint_states(bag):
-    """/joint_states of a recording as arrays, the first copy of each stamp (a re-sent state is recorded twice)."""
-    from arm_recording.bag_reader import joint_state_arrays, read_bag
-    return joint_state_arrays(read_bag(bag, topics=["/joint_states"]), "/joint_states")
-
-
-def twin_joint_states(system_name: str, nodes: list):
-    """(joint names, stamps [ns], position, velocity) that the twin of a run's resolved nodes measures: each state
-    through the system's plant (`measure`, with the current applied over the step before), as the sim publishes it;
-    any system, without knowing its state layout. (The twin is System.simulate's, without resolving again.)"""
-    import numpy as np
-    from arm_common import system
-    arm_system = system.get(system_name)
-    run = arm_system.load("twin")(nodes)
-    sim = next(n for n in nodes if n.name == "sim").params
-    plant = arm_system.make_plant(sim)
-    applied = [np.zeros(len(plant.motor_names))] + list(run.current)
-    measured = [plant.measure(x, current) for x, current in zip(run.x, applied)]
-    stamps = np.arange(len(run.x), dtype=np.int64) * int(round(sim["Ts"] * 1e9))
-    return (list(plant.joint_names), stamps, np.array([m[0] for m in measured]), np.array([m[1] for m in measured]))
+sys.path.insert(0, str(Path(__file__).parent))   # the tests import their shared helpers (stack_helpers, injector)
+from stack_helpers import validate_bag  # noqa: E402
 
 
 def pytest_collection_modifyitems(config, items):
@@ -54,18 +25,6 @@ def _installed(package, exe):
     return False
 
 
-def arm(*args, timeout=600, env=None, check=True):
-    """Run the `arm` command line as a user would (a separate process)."""
-    e = dict(os.environ)
-    e.pop("ROS_DOMAIN_ID", None)   # `arm run` would use it: each test's runs lease their own
-    e.update(env or {})
-    proc = subprocess.run([sys.executable, "-m", "arm_bringup.cli", *args], capture_output=True, text=True,
-                          timeout=timeout, env=e, cwd=REPO)
-    if check and proc.returncode != 0:
-        raise AssertionError(f"arm {' '.join(args)} exited {proc.returncode}\n{proc.stdout}\n{proc.stderr}")
-    return proc
-
-
 @pytest.fixture
 def bags(tmp_path):
     return tmp_path
@@ -78,18 +37,6 @@ def free_domain():
     lease = DomainLease()
     yield lease.domain
     lease.release()
-
-
-def validate_bag(bag_dir: Path) -> None:
-    """Every recording a test makes must open with rosbags and with our reader, with matching counts."""
-    from rosbags.highlevel import AnyReader
-    from arm_recording.bag_reader import read_bag
-    ours = read_bag(bag_dir, topics=[])
-    assert not ours.truncated, f"{bag_dir}: {ours.truncation_reason}"
-    meta = yaml.safe_load((bag_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    with AnyReader([bag_dir]) as reader:
-        counted = sum(1 for _ in reader.messages())
-    assert counted == meta["message_count"], f"{bag_dir}: rosbags read {counted}, metadata says {meta['message_count']}"
 
 
 @pytest.fixture(autouse=True)
@@ -108,9 +55,3 @@ def run_domain():
     lease = DomainLease()
     lease.release()
     return lease.domain
-
-
-def assert_refused_before_start(proc, out: Path) -> None:
-    """A launch refused for a bad setting: exit 2, and neither the bag nor the run's work folder exists."""
-    assert proc.returncode == 2, proc.stderr
-    assert not out.exists() and not (out.parent / f".{out.name}.run").exists()

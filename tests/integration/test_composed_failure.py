@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 
-from conftest import REPO
+from stack_helpers import REPO
 from test_fault_matrix import recorded_stamps
 
 RAISE_AT_STEP = 50

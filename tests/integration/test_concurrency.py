@@ -8,11 +8,11 @@ import sys
 import numpy as np
 import pytest
 
-from arm_analysis.flex2.analysis import load_recording
-from arm_common import system
+from arm_flex2.analysis import load_recording
+from arm_common import strict_json, system
 from arm_common.scenarios import load
 from arm_common.system import simulate
-from conftest import REPO, arm, recorded_joint_states, twin_joint_states, validate_bag
+from stack_helpers import REPO, arm, recorded_joint_states, twin_joint_states, validate_bag
 from injector import wait_until
 
 # Four short composed runs (the nominal plant and three drawn ones, under pd): --samples 3 makes 4 runs.
@@ -46,7 +46,7 @@ def test_four_runs_at_once_on_two_cores_each_equal_their_twin(four_at_once):
     spans = [json.loads((four_at_once / name / "sweep_run.json").read_text()) for name in RUNS]
     assert max(s["started_at"] for s in spans) < min(s["ended_at"] for s in spans)
     for name in RUNS:
-        settings = json.loads((four_at_once / name / "run" / "run_info.json").read_text())["settings"]
+        settings = strict_json.loads((four_at_once / name / "run" / "run_info.json").read_text())["settings"]
         _, stamps, position, velocity = twin_joint_states("flex2", system.resolve("flex2", settings))
         validate_bag(four_at_once / name)
         recorded = recorded_joint_states(four_at_once / name)

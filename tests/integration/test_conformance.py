@@ -16,7 +16,7 @@ from arm_bringup import composed, layout
 from arm_bringup.launcher import launch, manifest_entry, recorder_spec, write_params_file
 from arm_common import scenarios, system
 
-from conftest import REPO, recorded_joint_states, topic_counts, twin_joint_states
+from stack_helpers import REPO, recorded_joint_states, topic_counts, twin_joint_states
 from injector import wait_until
 
 SYSTEMS = list(system.registry())

@@ -7,13 +7,15 @@ import signal
 import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from arm_common import system
-from conftest import REPO, arm, recorded_joint_states, twin_joint_states, validate_bag
+from arm_common import strict_json, system
+from launcher_death_helpers import descendants, named_by, wait_gone
+from stack_helpers import REPO, arm, recorded_joint_states, twin_joint_states, validate_bag
 
 # Three short composed runs: the nominal plant and two drawn ones, under the nominal pd.
 STUDY = ("flex2-robustness", "--samples", "2", "--seed", "7", "--set", "controllers=pd", "--set", "duration=0.3",
@@ -21,6 +23,9 @@ STUDY = ("flex2-robustness", "--samples", "2", "--seed", "7", "--set", "controll
 RUNS = ("nominal_pd", "s001_pd", "s002_pd")
 SAME = ("errors", "currents", "whole_run", "steps", "samples", "settings")
 DASK = str(Path(sys.executable).parent / "dask")
+# A killed worker's `arm run` gets SIGTERM from the kernel and stops its nodes in order (about a second), each
+# process of the run ending by itself at most 4 s after the launcher's death should that stop hang.
+KILLED_WORKER_BOUND_S = 10.0
 
 
 def _free_port() -> int:
@@ -32,7 +37,6 @@ def _free_port() -> int:
 def _wait_until(predicate, what: str, proc=None, timeout=300.0):
     """Wait on a state this test cannot be told about (another process's files): polled, generous; fails at
     once, with its output, if `proc` ends first."""
-    import time
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         value = predicate()
@@ -116,17 +120,28 @@ def test_a_cluster_sweep_survives_a_killed_worker_and_equals_the_embedded_one(cl
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     # Mid-run: once a run's nodes are up, kill the worker whose thread started its `arm run` (its nanny restarts it).
     attempt, pids = _wait_until(lambda: _attempt_started(results), "a run's nodes", sweep)
+    killed = attempt.name.rsplit("-", 1)[0]
+    killed_domain = json.loads((attempt / f".{killed}.run" / "run_info.json").read_text())["ros_domain_id"]
     node = next(iter(pids.values()))
     arm_run = _parent(node)
     worker = _parent(arm_run)
     assert worker in client.run(os.getpid).values()
+    os.kill(worker, signal.SIGSTOP)   # held while the run's processes are listed: the list cannot change
+    run = {arm_run} | descendants(arm_run) | named_by(arm_run)
+    sent = time.monotonic()
     os.kill(worker, signal.SIGKILL)
+    # The killed run's `arm run` died with its worker and stopped its nodes in order, all within the bound.
+    took = wait_gone(run, sent, KILLED_WORKER_BOUND_S + 60.0)
+    all_gone_at = time.time()
+    print(f"killed worker: {len(run)} processes of its run, the last gone {took:.2f} s after the SIGKILL")
+    assert took <= KILLED_WORKER_BOUND_S, "a process of the killed worker's run outlived the bound"
     stdout, stderr = sweep.communicate(timeout=600)
     assert sweep.returncode == 0, stderr
-    # The killed run's `arm run` died with its worker (and stopped its nodes); Dask ran the run again elsewhere.
-    _wait_until(lambda: not _alive(arm_run) and not _alive(node), "the killed run's processes to end")
-    killed = attempt.name.rsplit("-", 1)[0]
-    assert json.loads((results / killed / "sweep_run.json").read_text())["attempt"] != attempt.name
+    # Dask ran the run again elsewhere, in a domain of its own, or in the same one once nothing was left on it.
+    retry = json.loads((results / killed / "sweep_run.json").read_text())
+    assert retry["attempt"] != attempt.name
+    retry_domain = json.loads((results / killed / "run" / "run_info.json").read_text())["ros_domain_id"]
+    assert retry_domain != killed_domain or retry["started_at"] >= all_gone_at - 0.1
     assert "3/3 done, 0 failed" in stderr and "on the cluster at " + address in stderr
     assert not (results / ".attempts").exists() and (out / "summary.md").exists() and (out / "nominal_pd").is_symlink()
 
@@ -148,7 +163,7 @@ def test_a_cluster_sweep_survives_a_killed_worker_and_equals_the_embedded_one(cl
         a, b = recorded_joint_states(results / name), recorded_joint_states(embedded_out / name)
         assert np.array_equal(a.stamps_ns, b.stamps_ns) and np.array_equal(a.position, b.position)
         assert np.array_equal(a.velocity, b.velocity) and np.array_equal(a.effort, b.effort)
-    settings = json.loads((results / "s001_pd" / "run" / "run_info.json").read_text())["settings"]   # inf kept
+    settings = strict_json.loads((results / "s001_pd" / "run" / "run_info.json").read_text())["settings"]
     assert settings["plant.k_s"] != 450.0
     _, stamps, position, velocity = twin_joint_states("flex2", system.resolve("flex2", settings))
     drawn = recorded_joint_states(results / "s001_pd")

@@ -3,11 +3,11 @@ import json
 
 import numpy as np
 
-from arm_analysis.flex2.analysis import load_recording
+from arm_flex2.analysis import load_recording
 from arm_common.system import simulate
 from arm_common.scenarios import load
 
-from conftest import arm, assert_refused_before_start, topic_counts
+from stack_helpers import arm, assert_refused_before_start, topic_counts
 
 SAMPLED = {"command": "zoh", "gains": "dlqr", "variant": "physical", "feedforward": "physical"}
 

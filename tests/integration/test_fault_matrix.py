@@ -1,7 +1,7 @@
 """The fault matrix over the real processes: every node of every system × {start-up, stepping, shutdown} ×
 {SIGKILL, SIGTERM, SIGSTOP}, each signal sent to the node's own process while `arm run` runs.
 
-Each row must: end within the bound the README states for its phase and signal, name the node, exit 4 (5 for
+Each row must (`expected`; docs/fault-matrix.md is written from it): end within its bound, name the node, exit 4 (5 for
 a killed recorder: a recording fault), and leave a bag that rosbags and mcap_ros2 read whose /joint_states
 are every step up to the last one the sim had announced before the fault. The full matrix is `slow`; CI runs
 flex1's every node × phase with SIGKILL, and SIGTERM and SIGSTOP on its controller (`CI_ROWS`).
@@ -20,14 +20,16 @@ import sys
 import time
 from pathlib import Path
 
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
 
-from arm_bringup.supervision import HANG_MARGIN_S, STOP_TIMEOUT_S
+from arm_bringup.process_watch import HANG_MARGIN_S, STOP_TIMEOUT_S
 from arm_common import scenarios, system
 from arm_sim.supervisor import END_OF_RUN
 
-from conftest import REPO, validate_bag
+from stack_helpers import REPO, validate_bag
 
 PHASES = ("start-up", "stepping", "shutdown")
 SIGNALS = {"SIGKILL": signal.SIGKILL, "SIGTERM": signal.SIGTERM, "SIGSTOP": signal.SIGSTOP}
@@ -67,6 +69,28 @@ def all_rows():
 
 CI_ROWS = ([("flex1", node, phase, "SIGKILL") for node in run_nodes("flex1")[1] for phase in PHASES]
            + [("flex1", "flex1_controller", phase, sig) for phase in PHASES for sig in ("SIGTERM", "SIGSTOP")])
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What a row must do (docs/fault-matrix.md is written from these)."""
+    exit_codes: tuple[int, ...]    # `arm run`'s exit code, when the run fails as it should
+    may_complete: bool             # a stop request, not a failure: the run may also complete (exit 0)
+    bound_s: float                 # from the injection to `arm run`'s exit
+    in_ci: bool
+
+
+def expected(system_name: str, node: str, phase: str, sig: str) -> Outcome:
+    """The outcome a row must have: the node named, its exit code, within its bound, and a gap-free bag.
+
+    SIGTERM in shutdown is the very stop request the launcher sends each node, so the node may just stop as asked
+    (which of the two came first is a race); the recorder closes on SIGTERM once nothing came for a moment, and a
+    lockstep loop keeps it busy to the end, so a run whose recorder got it after start-up may complete with every
+    step (else it ends 5, named)."""
+    may_complete = sig == "SIGTERM" and (phase == "shutdown" or (node == "recorder" and phase != "start-up"))
+    bound = BASE_BOUND_S + (HANG_BOUND_S[phase] if sig == "SIGSTOP" else 0.0)
+    return Outcome((4, 5) if node == "recorder" else (4,), may_complete, bound,
+                   (system_name, node, phase, sig) in CI_ROWS)
 
 
 def sim_log_lines(work: Path) -> list[str]:
@@ -146,20 +170,16 @@ def recorded_stamps(bag: Path) -> np.ndarray:
 
 
 def check_row(system_name: str, node: str, phase: str, sig: str, out: Path) -> dict:
+    want = expected(system_name, node, phase, sig)
     row = inject(system_name, node, phase, sig, out)
     stderr = row["stderr"]
     assert "Traceback" not in stderr and "Traceback" not in row["stdout"], stderr
-    if sig == "SIGTERM" and row["code"] == 0 and (phase == "shutdown" or (node == "recorder" and phase != "start-up")):
-        # A stop request, not a failure. In shutdown SIGTERM is the very signal the launcher sends to stop each
-        # node, so a node that gets it there just stops as asked (which of the two came first is a race). The
-        # recorder closes once nothing came for a moment, and a lockstep loop keeps it busy to the end, so the
-        # run completes with every step (else it ends 5, named).
+    if want.may_complete and row["code"] == 0:   # a stop request, not a failure (`expected`)
         assert "run complete" in stderr, stderr
     else:
-        assert row["code"] in ((4, 5) if node == "recorder" else (4,)), stderr
+        assert row["code"] in want.exit_codes, stderr
         assert f"'{node}'" in stderr, f"{node} is not named:\n{stderr}"
-    bound = BASE_BOUND_S + (HANG_BOUND_S[phase] if sig == "SIGSTOP" else 0.0)
-    assert row["ended_s"] < bound, f"ended {row['ended_s']:.1f} s after the fault (bound {bound:g} s)"
+    assert row["ended_s"] < want.bound_s, f"ended {row['ended_s']:.1f} s after the fault (bound {want.bound_s:g} s)"
     if (out / "metadata.yaml").exists():
         validate_bag(out)                              # rosbags reads it, its counts match metadata.yaml
         stamps = recorded_stamps(out)                  # mcap_ros2 reads it

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 import yaml
 
-from arm_analysis.flex2.analysis import load_recording
+from arm_flex2.analysis import load_recording
 from arm_common.system import simulate
 from arm_common.scenarios import load
 
-from conftest import REPO, arm
+from stack_helpers import REPO, arm
 from injector import Injector, wait_until
 
 

@@ -9,11 +9,11 @@ import sys
 import numpy as np
 import pytest
 
-from arm_analysis.flex2.analysis import load_recording
+from arm_flex2.analysis import load_recording
 from arm_common.system import simulate
 from arm_common.scenarios import load
 
-from conftest import arm, assert_refused_before_start
+from stack_helpers import arm, assert_refused_before_start
 
 SHORT = ["--set", "duration=0.3", "--no-plots"]
 
@@ -138,13 +138,13 @@ def test_lockstep_result_is_identical_with_a_cpu_hog(bags):
 
 
 # Table 3 of the dissertation as printed (largest signed error over t in [15, 20] s, rad), written here and not
-# imported, so that a change to the stack's own copy (arm_analysis.flex2.published) cannot move the target.
+# imported, so that a change to the stack's own copy (arm_flex2.published_tables) cannot move the target.
 PAPER_TABLE3 = {
     "pd": {"e1": 0.02022, "e3": 0.005444, "e5": -0.01863, "e7": -0.002884},
     "pd_ff": {"e1": 0.0202, "e3": 0.005422, "e5": -0.01861, "e7": -0.002804},
     "pid_ff": {"e1": 0.01989, "e3": 0.000777},
 }
-# Largest relative difference allowed, each just above what the stack achieves (measured 2026-12-18, in brackets;
+# Largest relative difference allowed, each just above what the stack achieves (measured, in brackets;
 # docs/testing.md). The paper prints 4 significant digits, so 0.02-0.06 % of any entry is its rounding alone.
 TABLE3_TOLERANCE = {
     "pd": {"e1": 7e-4, "e3": 1e-3, "e5": 1e-3, "e7": 1.3e-3},          # (0.049, 0.077, 0.071, 0.100 %)
@@ -192,13 +192,13 @@ def test_table3_reproduced_through_the_stack_within_its_stated_tolerance(table3_
 
 
 # README: zoh at Ts = 1e-4 s gives the policy mode's errors (it says within 0.1 %). Achieved: 6.1e-7 relative at
-# most (e5; measured 2026-12-18, docs/testing.md), so the bound is 1e-6.
+# most (e5; docs/testing.md), so the bound is 1e-6.
 ZOH_TOLERANCE = 1e-6
 
 
 def test_zoh_at_1e4_gives_the_policy_runs_table3(table3_run):
     """The plain sampled loop at 1e-4 s (the twin, 200 000 steps) against the policy run of the stack (pd)."""
-    from arm_analysis.flex2.analysis import ERROR_SIGN, windowed_extremes
+    from arm_flex2.analysis import ERROR_SIGN, windowed_extremes
     report = json.loads((table3_run("pd") / "report.json").read_text())
     zoh = simulate("flex2", settings_of("flex2-point", controller="pd", command="zoh", Ts=1e-4, substeps=1))
     assert zoh.diverged_at is None

@@ -5,11 +5,11 @@ import shutil
 
 import numpy as np
 
-from arm_analysis.flex2.analysis import load_recording
-from arm_analysis.flex2.report import analyse_recording
-from arm_analysis.flex2.study import study_tables
+from arm_flex2.analysis import load_recording
+from arm_flex2.report import analyse_recording
+from arm_flex2.studies.thesis import study_tables
 
-from conftest import arm
+from stack_helpers import arm
 
 SHORT = ["--set", "duration=0.3", "--no-plots"]
 

@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from conftest import REPO, arm
+from stack_helpers import REPO, arm
 from injector import wait_until
 
 from test_fault_matrix import announced_step

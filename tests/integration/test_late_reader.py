@@ -1,9 +1,9 @@
 """A reader that joins a running stack late, with the QoS `ros2 topic echo` picks when given no flags, gets the
-live stream at once: no history replayed under it, no message-lost event, stamps that only go forward
-(issue 16). The run it joined still records every step (the recording is validated after the test)."""
+live stream at once: no history replayed under it, no message-lost event, stamps that only go forward.
+The run it joined still records every step (the recording is validated after the test)."""
 import importlib.util
 
-from conftest import REPO
+from stack_helpers import REPO
 
 
 def late_reader_module():
@@ -32,7 +32,7 @@ def test_a_reader_outside_a_container_gets_the_topics_its_nodes_pass_in_process(
     # (arm_common.intra_process); a reader outside the container still gets it over DDS once it matches.
     late = late_reader_module()
     # Composed steps at 2 000-2 600 a second, and the sim's progress line that says step 1 500 is passed comes
-    # every 0.5 s: a 4 s run could end before the reader had matched (seen once in CI, 2026-12-24).
+    # every 0.5 s: a 4 s run could end before the reader had matched (it did, in CI).
     got, run = late.join_late(tmp_path / "run", run_domain, duration=10.0, after_steps=1500, listen_s=1.5,
                               layout="composed")
     assert run.returncode == 0, late.run_output(tmp_path / "run")

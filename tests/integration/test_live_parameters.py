@@ -70,7 +70,7 @@ def test_live_limits_set_point_and_design_take_effect_at_a_step_and_are_recorded
     t_ref = changes[("reference", "set_point")]["t"]
     ref = rec.reference
     assert ref.names == ("link1", "link2", "motor1", "motor2")
-    x_ref = ref.positions
+    x_ref = ref.position
     new = ref.t >= t_ref - 1e-12
     assert np.allclose(x_ref[new], [0.9, 1.2, 0.9, 1.2]) and new.any()
     assert np.allclose(x_ref[~new], [math.pi / 3, math.pi / 2, math.pi / 3, math.pi / 2])

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 import yaml
 
-from arm_analysis.flex2.analysis import load_recording
+from arm_flex2.analysis import load_recording
 from arm_common.errors import EXIT_RECORDING
 from arm_common.scenarios import load
 from arm_common.system import simulate
-from conftest import REPO, arm, validate_bag
+from stack_helpers import REPO, arm, validate_bag
 from injector import wait_until
 
 

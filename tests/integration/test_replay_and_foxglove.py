@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import REPO, arm
+from stack_helpers import REPO, arm
 
 LISTENER = Path(__file__).with_name("replay_listener.py")
 PLAYED = {"/clock": "rosgraph_msgs/msg/Clock", "/joint_states": "sensor_msgs/msg/JointState",
@@ -34,7 +34,7 @@ def short_bag(tmp_path_factory):
 
 def test_the_bag_holds_the_arm_in_3d_at_the_display_rate(short_bag):
     from arm_recording.bag_reader import read_bag
-    from arm_sim.display import display_every
+    from arm_sim.display_frames import display_every
     bag = read_bag(short_bag, topics=["/arm/markers", "/arm/tracking_error", "/arm/reference", "/joint_states"])
     every = display_every(30.0, 1e-3)
     shown = list(range(0, 101, every))                    # steps 0 … 100 of a 0.1 s run at Ts = 1 ms
@@ -62,7 +62,7 @@ def test_the_bag_holds_the_arm_in_3d_at_the_display_rate(short_bag):
 
 
 def test_play_republishes_the_recorded_bytes_to_a_subscriber_in_another_process(short_bag, tmp_path, free_domain):
-    from arm_recording.bag_reader import raw_messages
+    from known_bags import raw_messages
     _, messages, _ = raw_messages(short_bag)
     recorded = {t: [data.hex() for _, topic, data in messages if topic == t] for t in PLAYED}
     assert all(recorded.values())
@@ -101,8 +101,9 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-async def _first_joint_state(port: int, run: subprocess.Popen):
-    """(serverInfo, the /joint_states channel, its first message's CDR, the answer to a client advertise)."""
+async def _connect(port: int, run: subprocess.Popen, needed=("/joint_states",)):
+    """A Foxglove client of the run's bridge, once it listens: (the connection, serverInfo, the channels, once
+    those `needed` are advertised: the server may advertise them in several messages)."""
     import websockets
     for _ in range(1200):    # the server starts with the run's processes
         if run.poll() is not None:
@@ -114,19 +115,30 @@ async def _first_joint_state(port: int, run: subprocess.Popen):
             await asyncio.sleep(0.1)
     else:
         raise AssertionError("the Foxglove server never accepted a connection")
+    info, channels = json.loads(await ws.recv()), {}
+    while not set(needed) <= set(channels):
+        message = json.loads(await ws.recv())
+        if message.get("op") == "advertise":
+            channels.update({c["topic"]: c for c in message["channels"]})
+    return ws, info, channels
+
+
+async def _first_message(ws, channel: dict, subscription: int) -> bytes:
+    """Subscribe to `channel`; the payload of its first message."""
+    await ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": subscription, "channelId": channel["id"]}]}))
+    while True:
+        data = await ws.recv()
+        if isinstance(data, bytes) and data[0] == 1:     # messageData: op, subscription id, log time, payload
+            if int.from_bytes(data[1:5], "little") == subscription:
+                return data[13:]
+
+
+async def _first_joint_state(port: int, run: subprocess.Popen):
+    """(serverInfo, the /joint_states channel, its first message's CDR, the answer to a client advertise)."""
+    ws, info, channels = await _connect(port, run)
     async with ws:
-        info, channel = json.loads(await ws.recv()), None
-        while channel is None:
-            message = json.loads(await ws.recv())
-            if message.get("op") == "advertise":
-                channel = next((c for c in message["channels"] if c["topic"] == "/joint_states"), None)
-        await ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": channel["id"]}]}))
-        while True:
-            data = await ws.recv()
-            if isinstance(data, bytes) and data[0] == 1:     # messageData: op, subscription id, log time, payload
-                assert int.from_bytes(data[1:5], "little") == 1
-                payload = data[13:]
-                break
+        channel = channels["/joint_states"]
+        payload = await _first_message(ws, channel, 1)
         # A client that tries to publish into the run is refused.
         await ws.send(json.dumps({"op": "advertise", "channels": [
             {"id": 9, "topic": "/arm/motor_current", "encoding": "cdr", "schemaName": "sensor_msgs/msg/JointState"}]}))
@@ -165,6 +177,36 @@ def test_foxglove_serves_the_running_stack_read_only(tmp_path):
     assert refusal["level"] == 2 and "clientPublish" in refusal["message"]
     assert run.returncode in (0, 130), stderr
     assert f"ws://127.0.0.1:{port}" in stderr
+
+
+async def _description_after_a_state(port: int, run: subprocess.Popen) -> bytes:
+    """/robot_description subscribed to once a state has come: long after the sim published it."""
+    ws, _, channels = await _connect(port, run, needed=("/joint_states", "/robot_description"))
+    async with ws:
+        await _first_message(ws, channels["/joint_states"], 1)
+        return await _first_message(ws, channels["/robot_description"], 2)
+
+
+def test_a_viewer_that_subscribes_late_gets_the_urdf(tmp_path):
+    pytest.importorskip("foxglove")
+    pytest.importorskip("websockets")
+    from arm_recording.bag_summary import cdr_string
+    port, out = _free_port(), tmp_path / "live"
+    env = {k: v for k, v in os.environ.items() if k != "ROS_DOMAIN_ID"}
+    run = subprocess.Popen([sys.executable, "-m", "arm_bringup.cli", "run", "urdf-hold", "--set", "urdf=rrr",
+                            "--set", "duration=120", "--set", "foxglove=true", "--set", f"foxglove_port={port}",
+                            "--no-plots", "--out", str(out)], env=env, cwd=REPO, stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE, text=True)
+    try:
+        payload = asyncio.run(asyncio.wait_for(_description_after_a_state(port, run), 300))
+    finally:
+        if run.poll() is None:
+            run.send_signal(signal.SIGINT)
+        _, stderr = run.communicate(timeout=120)
+    text = cdr_string(bytes(payload))                # a std_msgs/String: the URDF the sim runs
+    assert text.lstrip().startswith("<?xml") or text.lstrip().startswith("<robot"), text[:200]
+    assert "<joint" in text and "<link" in text
+    assert run.returncode in (0, 130), stderr
 
 
 def test_the_bridge_refuses_a_port_in_use_naming_it(tmp_path, free_domain):

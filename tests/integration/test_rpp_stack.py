@@ -5,17 +5,17 @@ import json
 import numpy as np
 
 from arm_recording.bag_reader import joint_state_arrays, read_bag
-from arm_analysis.rpp.report import load_recording
-from arm_analysis.rpp.experiment import simulate_step
-from arm_models.rpp.model import JOINT_NAMES
+from arm_rpp.report import load_recording
+from arm_rpp.experiment import simulate_step
+from arm_rpp.model import JOINT_NAMES
 
-from conftest import arm
+from stack_helpers import arm
 
 DURATION = 0.3
 TS = 1e-3
 
 
-# Section 3.2's LQR gains as printed (u = −k x), written here and not imported from arm_control.rpp.lqr.
+# Section 3.2's LQR gains as printed (u = −k x), written here and not imported from arm_rpp.lqr.
 PAPER_GAINS = {
     "joint1": (-0.0100, -0.0001, -1.3334, -1.0329),
     "joint2": (-0.0141, -0.0368),

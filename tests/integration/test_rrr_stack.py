@@ -6,12 +6,12 @@ import pytest
 
 from arm_common import scenarios, system
 from arm_recording.bag_reader import joint_state_arrays, read_bag
-from arm_analysis.rrr.report import load_recording
-from arm_bringup.systems.rrr import rrr_twin
-from arm_control.rrr.planning import run_case
-from arm_models.rrr.model import RrrParams, inverse_dynamics
+from arm_rrr.report import load_recording
+from arm_rrr.system import rrr_twin
+from arm_rrr.planning import run_case
+from arm_rrr.model import RrrParams, inverse_dynamics
 
-from conftest import arm, assert_refused_before_start, topic_counts, validate_bag
+from stack_helpers import arm, assert_refused_before_start, topic_counts, validate_bag
 
 SETTINGS = {"case": "1a", "mass_matrix": "published", "k_t": 0.5}
 
@@ -54,10 +54,10 @@ def test_case_1a_reproduces_table_4_from_the_recording(run_1a):
 
 
 # Table 4's visible rows as printed (E, max|tau1|, max|tau2|, max|tau3| [N m]), written here and not imported from
-# the planner's copy (arm_control.rrr.planning.TABLE4_PUBLISHED), so that a change there cannot move the target.
+# the planner's copy (arm_rrr.planning.TABLE4_PUBLISHED), so that a change there cannot move the target.
 PAPER_TABLE4 = {"1a": (51.03, 82.63, 32.31, 8.77), "2a": (48.63, 50.33, 30.00, 8.71),
                 "5a": (66.65, 178.82, 28.20, 8.26)}
-# Largest absolute difference allowed [N m], each just above what the stack achieves (measured 2026-12-18;
+# Largest absolute difference allowed [N m], each just above what the stack achieves (measured;
 # docs/testing.md): 1a 0.0044 0.0049 0.0001 0.0048, 2a 0.0041 0.0023 0.0004 0.0022, 5a 0.021 0.574 0.0028 0.0037.
 # The table prints 2 decimals: 0.005 is its rounding, so a reproduced entry gets 0.0051. 5a's E and max|tau1| are
 # the two that do not round to the table. The textbook inertia would give 1a 50.88 and 2a 45.99, far outside.

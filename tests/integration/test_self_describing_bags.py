@@ -12,7 +12,7 @@ import pytest
 from arm_analysis import load
 from arm_bringup import params_export
 
-from conftest import arm
+from stack_helpers import arm
 
 SETTINGS = {"controller": "pd", "duration": 1.0}
 # What a report computes from the recording alone (the wall-clock figures and counters of retries apart).

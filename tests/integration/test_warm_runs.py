@@ -6,7 +6,7 @@ import numpy as np
 
 from arm_bringup import container_fork, run_server
 
-from conftest import arm, recorded_joint_states
+from stack_helpers import arm, recorded_joint_states
 
 SHORT = ["--set", "layout=composed", "--set", "controller=pd_ff", "--set", "duration=0.3", "--no-plots"]
 
@@ -15,7 +15,7 @@ def test_a_run_server_run_forks_its_container_and_records_what_a_cold_one_record
     cold, warm = tmp_path / "cold", tmp_path / "warm"
     arm("run", "flex2-point", *SHORT, "--out", str(cold))
     env = {k: v for k, v in os.environ.items() if k != "ROS_DOMAIN_ID"}   # the run leases its own
-    process = run_server.start(["run", "flex2-point", *SHORT, "--out", str(warm)], tmp_path / "warm.log", env)
+    process = run_server.start(["flex2-point", *SHORT, "--out", str(warm)], tmp_path / "warm.log", env)
     process.join(180)
     assert process.exitcode == 0, (tmp_path / "warm.log").read_text()
 

@@ -1,10 +1,10 @@
-"""`arm watch --domain N` ends by itself when the run it watches ends (issue 18: it used to go on forever)."""
+"""`arm watch --domain N` ends by itself when the run it watches ends."""
 import os
 import subprocess
 import sys
 import time
 
-from conftest import REPO
+from stack_helpers import REPO
 
 
 def test_arm_watch_ends_when_the_run_it_watches_ends(tmp_path):

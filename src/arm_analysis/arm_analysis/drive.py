@@ -7,8 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from arm_analysis import report_writer
-from arm_analysis.load import Series
-from arm_models.flex2.parameters import motor_k_t
+from arm_analysis.recording import Series
 from arm_motor_drive.electrical import PERIOD_QUANTITIES
 from arm_motor_drive.parameters import drive_settings
 
@@ -53,10 +52,12 @@ def drive_report(trace: DriveTrace, Ts: float, current_limit: float) -> dict:
     }
 
 
-def markdown(drive: dict, settings: dict) -> str:
-    d = drive_settings(settings, motor_k_t(settings))
-    rows = [f"Electrical drive (`{d['mode']}`): R_a = {d['R_a']:g} Ω, L_a = {d['L_a']:g} H, k_b = {d['k_b']:g} V·s/rad, "
-            f"V_s = {d['V_s']:g} V, PWM {d['pwm_hz']:g} Hz, current-loop bandwidth {d['bandwidth_hz']:g} Hz.", "",
+def markdown(drive: dict, settings: dict, k_t: float) -> str:
+    """The drive's table; `k_t`: the motors' torque constant (the back-EMF constant's default)."""
+    d = drive_settings(settings, k_t)
+    rows = [f"Electrical drive (`{d['mode']}`): R_a = {d['R_a']:g} Ω, L_a = {d['L_a']:g} H, "
+            f"k_b = {d['k_b']:g} V·s/rad, V_s = {d['V_s']:g} V, PWM {d['pwm_hz']:g} Hz, "
+            f"current-loop bandwidth {d['bandwidth_hz']:g} Hz.", "",
             "| | " + " | ".join(drive["motors"]) + " |", "|---|" + "---|" * len(drive["motors"])]
     labels = [("tracking_error_rms_A", "current tracking error, RMS [A]"),
               ("tracking_error_max_A", "current tracking error, max [A]"),

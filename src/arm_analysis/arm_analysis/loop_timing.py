@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arm_analysis.load import Series, last_status_values
+from arm_analysis.recording import Series, last_status_values
 
 CLASSES = ("on_time", "late", "too_late", "lost")
 
@@ -29,6 +29,9 @@ def loop_trace(timing: Series) -> LoopTrace | None:
 
 
 def timing_report(trace: LoopTrace, Ts: float, diagnostics: list) -> dict:
+    """The loop's figures: the sim's counts of each class of command (its last /diagnostics status), the held
+    steps, the latency's and the tick lateness's percentiles, the period's spread about Ts [s], and the
+    real-time factor Ts / mean(period)."""
     sim = last_status_values(diagnostics, "sim")
     steps = len(trace.t)
     counts = {c: int(sim.get(f"rt_{c}", 0)) for c in CLASSES}
@@ -54,16 +57,16 @@ def timing_report(trace: LoopTrace, Ts: float, diagnostics: list) -> dict:
 
 
 def markdown(timing: dict) -> str:
-    Ts = timing["Ts"]
-    c, f = timing["counts"], timing["fractions"]
-    lines = [f"Real-time loop (Ts = {Ts:g} s, {timing['steps']} steps): commands on time (≤ 0.2·Ts) "
-             f"{c['on_time']} ({100 * f['on_time']:.1f} %), late (≤ Ts) {c['late']} ({100 * f['late']:.1f} %), "
-             f"too late (> Ts) {c['too_late']} ({100 * f['too_late']:.1f} %), lost {c['lost']}; "
-             f"{timing['held_steps']} steps ran on the previous command.",
-             "",
-             f"Latency median {1e3 * timing['latency_s']['median']:.3f} ms, p99 {1e3 * timing['latency_s']['p99']:.3f} ms, "
-             f"max {1e3 * timing['latency_s']['max']:.3f} ms. Step period mean {1e3 * timing['period_s']['mean']:.4f} ms, "
-             f"jitter (std) {1e3 * timing['period_s']['std']:.4f} ms, range {1e3 * timing['period_s']['min']:.3f}–"
-             f"{1e3 * timing['period_s']['max']:.3f} ms; tick lateness p99 {1e3 * timing['tick_late_s']['p99']:.3f} ms; "
-             f"simulated time ran at {timing['realtime_factor']:.3g}× the wall clock."]
-    return "\n".join(lines)
+    """The loop's paragraph: the commands' classes, the latency, the step period and the real-time factor."""
+    Ts, c, f = timing["Ts"], timing["counts"], timing["fractions"]
+    ms = {name: {k: 1e3 * v for k, v in timing[name].items()} for name in ("latency_s", "period_s", "tick_late_s")}
+    latency, period = ms["latency_s"], ms["period_s"]
+    classes = (f"Real-time loop (Ts = {Ts:g} s, {timing['steps']} steps): commands on time (≤ 0.2·Ts) "
+               f"{c['on_time']} ({100 * f['on_time']:.1f} %), late (≤ Ts) {c['late']} ({100 * f['late']:.1f} %), "
+               f"too late (> Ts) {c['too_late']} ({100 * f['too_late']:.1f} %), lost {c['lost']}; "
+               f"{timing['held_steps']} steps ran on the previous command.")
+    pace = (f"Latency median {latency['median']:.3f} ms, p99 {latency['p99']:.3f} ms, max {latency['max']:.3f} ms. "
+            f"Step period mean {period['mean']:.4f} ms, jitter (std) {period['std']:.4f} ms, range "
+            f"{period['min']:.3f}–{period['max']:.3f} ms; tick lateness p99 {ms['tick_late_s']['p99']:.3f} ms; "
+            f"simulated time ran at {timing['realtime_factor']:.3g}× the wall clock.")
+    return "\n".join([classes, "", pace])

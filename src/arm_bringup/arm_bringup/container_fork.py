@@ -6,7 +6,8 @@ container would still start cold: Python, rclpy, numba and its cached kernels, t
 from it starts each container as a fork of itself: the child becomes what `composed --manifest` would be (a
 session of its own, its log as stdout and stderr, the run's environment) and runs the same
 `arm_bringup.composed.main`. rclpy is imported, never initialised, before the fork: the container's DDS
-participant is its own. Only a single-threaded launcher forks (a thread holding a lock at the fork would
+participant is its own. The fork dies with the launcher as a new process would (arm_common.launcher_death: its
+parent-death signal is armed at once, its pidfd watch once the container starts). Only a single-threaded launcher forks (a thread holding a lock at the fork would
 leave it held in the child); elsewhere, and for a process of one node, `subprocess.Popen` starts it as before.
 """
 from __future__ import annotations
@@ -18,7 +19,8 @@ import sys
 import threading
 from pathlib import Path
 
-from arm_common.errors import EXIT_NODE_FAILED
+from arm_common.errors import EXIT_INTERRUPTED, EXIT_NODE_FAILED
+from arm_common.launcher_death import arm_parent_death
 
 _enabled = False
 # The container's first line in its log, then the pid of the `arm run` it is a fork of.
@@ -59,10 +61,14 @@ def start(manifest: Path, log: Path, env: dict) -> ForkedContainer:
     """`composed --manifest <manifest>` as a fork, with its output in `log` and `env` as its environment."""
     sys.stdout.flush()
     sys.stderr.flush()
+    launcher = os.getpid()
     pid = os.fork()
     if pid:
         return ForkedContainer(pid)
     code = EXIT_NODE_FAILED
+    arm_parent_death()
+    if os.getppid() != launcher:   # the launcher died before the signal was armed
+        os._exit(EXIT_INTERRUPTED)
     try:
         gc.freeze()   # what the launcher made is never scanned by the container's collections
         detach(log, env)

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import re
 
-PRESETS = ("distributed", "composed", "containers")
 COMPOSED = "composed"
 SIM, RECORDER = "sim", "recorder"
 DRIVE_PACKAGE = "arm_motor_drive"
@@ -23,7 +22,7 @@ ALLOWED = ("distributed, composed, containers, or groups of node names: a group'
 
 
 class LayoutError(ValueError):
-    pass
+    """A `layout` or `compose` setting that names no layout of this run's nodes."""
 
 
 def layout_setting(settings: dict) -> str:
@@ -64,6 +63,7 @@ def plan(layout: str, nodes: list[tuple[str, str]]) -> list[tuple[str, ...]]:
 
 
 def _parse_groups(layout: str, names: list[str]) -> list[list[str]]:
+    """The groups a layout of node names writes, each name checked: one of the run's, in one group only."""
     groups, seen = [], {}
     for i, text in enumerate(re.split(r"[,|]", layout)):
         group = [n.strip() for n in text.split("+")]

@@ -27,7 +27,8 @@ from arm_common.parameters import Param, ParameterError, check
 
 COMMAND = "python -m arm_bringup.params_doc docs/parameters.md"
 # Where the launch settings may be declared as Params; until they are, FALLBACK_LAUNCH describes them.
-LAUNCH_MODULES = ("arm_common.system", "arm_bringup.layout", "arm_bringup.launcher", "arm_bringup.foxglove_settings")
+LAUNCH_MODULES = ("arm_common.system", "arm_bringup.layout", "arm_bringup.launcher", "arm_bringup.foxglove_settings",
+                  "arm_recording.parameters")
 FALLBACK_LAUNCH = {
     "compose": Param("compose", "bool", False, "true: the alias of layout=composed"),
     "layout": Param("layout", "str", "distributed", "which nodes share a process: distributed (a process per node), "
@@ -212,64 +213,74 @@ def node_heading(owner: str, n) -> str:
     return f"{owner}: {n.name}"
 
 
+PREAMBLE = [
+    "# Parameter reference", "",
+    f"<!-- Written by `{COMMAND}` from the parameter schemas; edit the schemas, not this file. -->", "",
+    "Every node declares its parameters in one schema (`arm_common.parameters.Param`: type, default, unit, "
+    "range, description). This page is written from those schemas, and a test fails when it differs from them.",
+    "",
+    "A run's settings are its scenario file's `settings` and the `--set key=value` overrides of `arm run`. A "
+    "setting named after a node parameter goes to every node of the run that declares it (`Ts`, `k_t`, the "
+    "model's masses...). The other settings belong to the system: they choose the nodes, or the values the "
+    "stack derives for them. Every value is checked before any process starts: a bad one stops the run with "
+    "exit code 2, naming the parameter, its value and what is allowed. The resolved parameter files of a run "
+    "are in `bags/<run>/run/params/`.", "",
+    "Values are written as in a scenario file or after `--set`: `.inf` is unlimited, `null` leaves the choice "
+    "to the system. The last column of a node's table gives the value its system's default scenario runs "
+    "with, where that is not the default (the values the stack derives included).", ""]
+
+
 def render() -> str:
+    """The whole page: the preamble, its contents, the launch settings, the shared nodes, then every system."""
     docs = collect()
     shared = shared_parameters(docs)
-    shared_nodes = {}
+    out = PREAMBLE + contents(docs, shared) + launch_section() + shared_section(docs, shared)
     for d in docs:
-        for n in d.nodes:
-            if (n.package, n.executable) in shared:
-                shared_nodes.setdefault((n.package, n.executable), n.executable)
-    launch = launch_settings()
+        out += render_system(d, shared)
+    return "\n".join(out).rstrip() + "\n"
 
-    out = ["# Parameter reference", "",
-           f"<!-- Written by `{COMMAND}` from the parameter schemas; edit the schemas, not this file. -->", "",
-           "Every node declares its parameters in one schema (`arm_common.parameters.Param`: type, default, unit, "
-           "range, description). This page is written from those schemas, and a test fails when it differs from them.",
-           "",
-           "A run's settings are its scenario file's `settings` and the `--set key=value` overrides of `arm run`. A "
-           "setting named after a node parameter goes to every node of the run that declares it (`Ts`, `k_t`, the "
-           "model's masses...). The other settings belong to the system: they choose the nodes, or the values the "
-           "stack derives for them. Every value is checked before any process starts: a bad one stops the run with "
-           "exit code 2, naming the parameter, its value and what is allowed. The resolved parameter files of a run "
-           "are in `bags/<run>/run/params/`.", "",
-           "Values are written as in a scenario file or after `--set`: `.inf` is unlimited, `null` leaves the choice "
-           "to the system. The last column of a node's table gives the value its system's default scenario runs "
-           "with, where that is not the default (the values the stack derives included).", "",
-           "## Contents", "", "- [Launch settings](#launch-settings)",
+
+def contents(docs: list[SystemDoc], shared: dict) -> list[str]:
+    """The list of sections, with a link to every node's."""
+    out = ["## Contents", "", "- [Launch settings](#launch-settings)",
            "- [Nodes of several systems](#nodes-of-several-systems): "
-           + ", ".join(f"[{name}](#{slug(f'shared: {name}')})" for name in shared_nodes.values())
+           + ", ".join(f"[{executable}](#{slug(f'shared: {executable}')})" for _, executable in shared)
            + f", [recorder](#{slug('shared: recorder')})"]
     for d in docs:
         name = d.system.name
         links = ([f"[settings](#{slug(f'{name}: settings')})"] if d.settings else []) + \
             [f"[{n.name}](#{slug(node_heading(name, n))})" for n in d.nodes]
         out.append(f"- [{name}](#{slug(name)}): " + ", ".join(links))
+    return out
 
-    out += ["", "## Launch settings", "",
-            "How a run is placed in processes, for every system. No node gets them.", "",
-            "| setting | type | default | range / choices | description |", "|---|---|---|---|---|"]
-    out += [f"| `{p.name}` | {p.type} | {code(p.default)} | {allowed(p)} | {cell(p.description)} |" for p in launch]
 
-    out += ["", "## Nodes of several systems", "",
-            "The parameters below are the same in every system that runs the node. Each system's section adds the "
-            "node's parameters of that system alone, and the values its scenario gives.", ""]
-    for (package, executable), name in shared_nodes.items():
+def launch_section() -> list[str]:
+    """The settings that place a run in processes, for every system."""
+    out = ["", "## Launch settings", "",
+           "How a run is placed in processes, for every system. No node gets them.", "",
+           "| setting | type | default | range / choices | description |", "|---|---|---|---|---|"]
+    return out + [f"| `{p.name}` | {p.type} | {code(p.default)} | {allowed(p)} | {cell(p.description)} |"
+                  for p in launch_settings()]
+
+
+def shared_section(docs: list[SystemDoc], shared: dict) -> list[str]:
+    """The nodes several systems run, with the parameters every one of them shares, and the recorder."""
+    out = ["", "## Nodes of several systems", "",
+           "The parameters below are the same in every system that runs the node. Each system's section adds the "
+           "node's parameters of that system alone, and the values its scenario gives.", ""]
+    for (package, executable), common in shared.items():
         users = [d.system.name for d in docs if any((n.package, n.executable) == (package, executable)
                                                     for n in d.nodes)]
-        out += [f"### shared: {name}", "", f"`ros2 run {package} {executable}`, in {', '.join(users)}.", ""]
-        out += table(shared[(package, executable)]) + [""]
+        out += [f"### shared: {executable}", "", f"`ros2 run {package} {executable}`, in {', '.join(users)}.", ""]
+        out += table(common) + [""]
     out += ["### shared: recorder", "",
             "`ros2 run arm_recording recorder`, in every run (`arm run` starts it first and gives it `bag` and "
             "`run_info`).", ""]
-    out += table(recorder_parameters()) + [""]
-
-    for d in docs:
-        out += render_system(d, shared)
-    return "\n".join(out).rstrip() + "\n"
+    return out + table(recorder_parameters()) + [""]
 
 
 def render_system(d: SystemDoc, shared: dict) -> list[str]:
+    """A system's section: what it is, its scenarios and nodes, its own settings, then each node."""
     name, scn = d.system.name, d.scenario
     out = [f"## {name}", "", d.system.description[:1].upper() + d.system.description[1:] + ".", "",
            f"Default scenario `{scn.name}`: {scn.description}."]
@@ -278,44 +289,49 @@ def render_system(d: SystemDoc, shared: dict) -> list[str]:
     out += ["", f"Nodes of `{scn.name}`: " + ", ".join(f"`{n.name}` (`{n.package}/{n.executable}`)"
                                                       for n in d.nodes) + ", and the recorder.", ""]
     if d.settings:
-        out += [f"### {name}: settings", "",
-                "Settings of the system itself, not node parameters:", "",
-                "| setting | type | default | unit | range / choices | description | in `" + scn.name + "` |",
-                "|---|---|---|---|---|---|---|"]
-        undeclared = False
-        for s in d.settings:
-            if s.param is not None:
-                p = s.param
-                value = code(s.value) if s.value != p.default else ""
-                out.append(f"| `{p.name}` | {p.type} | {code(p.default)} | {cell(p.unit)} | {allowed(p)} | "
-                           f"{cell(p.description)} | {value} |")
-            else:
-                undeclared = True
-                kind = {bool: "bool", int: "int", float: "float", str: "str"}.get(type(s.value), "")
-                out.append(f"| `{s.name}` | {kind} | | | | {cell(s.comment)} † | {code(s.value)} |")
-        if undeclared:
-            out += ["", "† Not declared as a `Param`: the description is the comment in the scenario file."]
-        out.append("")
+        out += settings_table(d)
     for n in d.nodes:
-        key = (n.package, n.executable)
-        out += [f"### {node_heading(name, n)}", ""]
-        if key not in shared:
-            out += [f"`ros2 run {n.package} {n.executable}`", ""] + table(n.schema, n.params, scn.name) + [""]
-            continue
-        common = shared[key]
-        own = [p for p in n.schema if p not in common]
-        out.append(f"The [parameters of every `{n.executable}`](#{slug(f'shared: {n.executable}')})"
-                   + (f", and those of {name} alone:" if own else "."))
-        out.append("")
-        if own:
-            out += table(own, n.params, scn.name) + [""]
-        changed = [p for p in common if n.params[p.name] != p.default]
-        if changed:
-            out += [f"`{scn.name}` runs the shared ones with:", "", "| parameter | value |", "|---|---|"]
-            out += [f"| `{p.name}` | {code(n.params[p.name])} |" for p in changed] + [""]
-        else:
-            out += [f"`{scn.name}` runs the shared ones at their defaults.", ""]
+        out += node_section(name, scn.name, n, shared)
     return out
+
+
+def settings_table(d: SystemDoc) -> list[str]:
+    """The settings of the system itself, declared or only written in its scenario files (those marked †)."""
+    scenario = d.scenario.name
+    out = [f"### {d.system.name}: settings", "", "Settings of the system itself, not node parameters:", "",
+           "| setting | type | default | unit | range / choices | description | in `" + scenario + "` |",
+           "|---|---|---|---|---|---|---|"]
+    for s in d.settings:
+        if s.param is not None:
+            p = s.param
+            value = code(s.value) if s.value != p.default else ""
+            out.append(f"| `{p.name}` | {p.type} | {code(p.default)} | {cell(p.unit)} | {allowed(p)} | "
+                       f"{cell(p.description)} | {value} |")
+        else:
+            kind = {bool: "bool", int: "int", float: "float", str: "str"}.get(type(s.value), "")
+            out.append(f"| `{s.name}` | {kind} | | | | {cell(s.comment)} † | {code(s.value)} |")
+    if any(s.param is None for s in d.settings):
+        out += ["", "† Not declared as a `Param`: the description is the comment in the scenario file."]
+    return out + [""]
+
+
+def node_section(system_name: str, scenario: str, n, shared: dict) -> list[str]:
+    """A node of a system: its whole table, or for a shared node its own parameters and the shared values."""
+    out = [f"### {node_heading(system_name, n)}", ""]
+    key = (n.package, n.executable)
+    if key not in shared:
+        return out + [f"`ros2 run {n.package} {n.executable}`", ""] + table(n.schema, n.params, scenario) + [""]
+    common = shared[key]
+    own = [p for p in n.schema if p not in common]
+    out += [f"The [parameters of every `{n.executable}`](#{slug(f'shared: {n.executable}')})"
+            + (f", and those of {system_name} alone:" if own else "."), ""]
+    if own:
+        out += table(own, n.params, scenario) + [""]
+    changed = [p for p in common if n.params[p.name] != p.default]
+    if not changed:
+        return out + [f"`{scenario}` runs the shared ones at their defaults.", ""]
+    return out + [f"`{scenario}` runs the shared ones with:", "", "| parameter | value |", "|---|---|"] + \
+        [f"| `{p.name}` | {code(n.params[p.name])} |" for p in changed] + [""]
 
 
 # ----------------------------------------------------------------------------------------------------------- main

@@ -4,7 +4,7 @@ Starting Python and importing the command line, numpy, the analysis and matplotl
 for every run of a sweep (0.4 s before the launch, 0.45 s of matplotlib before the figures, the interpreter's
 teardown after them). A forkserver (multiprocessing's) imports them once for the worker process that starts
 the runs, and each run is a fork of it: a process of its own in a session of its own, with its own environment
-and log, which runs `arm run` as `python -m arm_bringup.cli run` would. The server is single-threaded and
+and log, which runs `arm run` as the command line would (arm_bringup.run_command). The server is single-threaded and
 holds no DDS participant: the command line does not initialise rclpy (its nodes run in their own processes).
 A worker that is itself a daemonic process (a cluster worker under its nanny) may not fork children that way:
 there a run starts as `python -m arm_bringup.run_server run ...`, cold.
@@ -20,11 +20,12 @@ import threading
 import warnings
 from pathlib import Path
 
-from arm_bringup import container_fork
+from arm_bringup import container_fork, run_command
+from arm_common.errors import run_guarded
 
 # What every run imports before it draws its figures (the command line brings the report writer; a system's own
 # report module loads in the run), and what its containers load (they start as forks: container_fork).
-PRELOAD = ["arm_bringup.run_server", "arm_bringup.cli", "arm_analysis.load", "matplotlib.figure",
+PRELOAD = ["arm_bringup.run_server", "arm_bringup.run_command", "arm_analysis.recording", "matplotlib.figure",
            "matplotlib.backends.backend_agg", "arm_bringup.warm_containers"]
 # multiprocessing prepares each forked run by running the sweep's main module (`python -m arm_bringup.cli`) again
 # as `__mp_main__`; the server has it imported, which runpy would warn about on the sweep's stderr once a run.
@@ -46,7 +47,7 @@ def _forkserver():
 
 
 def start(argv: list[str], log: Path, env: dict):
-    """`arm <argv>` in a process of its own writing its stdout and stderr to `log`; wait with `join(timeout)`,
+    """`arm run <argv>` in a process of its own writing its stdout and stderr to `log`; wait with `join(timeout)`,
     stop it with SIGINT to its `pid`, read `exitcode` (None while it runs; negative: the signal that ended it)."""
     if multiprocessing.current_process().daemon:
         with open(log, "ab") as out:
@@ -83,7 +84,7 @@ def _forked(argv: list[str], log: str, env: dict) -> None:
 
 
 def _arm(argv: list[str], parent: int) -> None:
-    """`arm <argv>`, dying with `parent` (the server, or the worker that started it cold)."""
+    """`arm run <argv>`, dying with `parent` (the server, or the worker that started it cold)."""
     try:
         import ctypes
         ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)   # PR_SET_PDEATHSIG
@@ -91,8 +92,7 @@ def _arm(argv: list[str], parent: int) -> None:
         pass   # not Linux: the run outlives a killed sweep, and its retry still gets a fresh folder
     if os.getppid() != parent:
         os._exit(130)   # the parent died before the signal was armed
-    from arm_bringup.cli import main
-    code = main(argv)
+    code = run_guarded("run", lambda: run_command.cmd_run(run_command.parser().parse_args(argv)))
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)   # as the command line itself: no teardown of what was imported

@@ -118,49 +118,61 @@ class Watcher:
     def _run(self):
         import rclpy
         import rclpy.executors
-        from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-        from sensor_msgs.msg import JointState
-        from trajectory_msgs.msg import JointTrajectory
 
-        def stamp_ns(m):
-            return m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
         from arm_common import dds_profile
         dds_profile.use_fast_announcements()   # the run's nodes, started after this view, hear of it at once
         context = rclpy.context.Context()
         rclpy.init(context=context, domain_id=self.domain)
         node = rclpy.create_node("arm_watch", context=context)
-        qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
-        s = self.state
-        node.create_subscription(JointState, "/joint_states",
-                                 lambda m: s.on_state(stamp_ns(m), m.name, m.position, m.effort), qos)
-        node.create_subscription(JointTrajectory, "/arm/reference",
-                                 lambda m: s.on_reference(stamp_ns(m), m.joint_names, m.points[0].positions)
-                                 if m.points else None, qos)
-        # Transient local like the sim's publisher: a view that matches the sim late (discovery under load)
-        # still gets the final status that ends it.
-        status_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: [
-            s.on_diagnostic(st.name, st.message, {v.key: v.value for v in st.values}) for st in m.status],
-            status_qos)
+        listen(node, self.state)
         # A viewer needs no speed: the stable executor, not the experimental EventsExecutor of the nodes.
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
-        last = 0.0
         try:
-            while not self._stop.is_set():
-                executor.spin_once(timeout_sec=0.05)
-                now = time.monotonic()
-                if now - last >= REFRESH_S:
-                    last = now
-                    s.on_graph(node.get_node_names())
-                    self.stream.write((CLEAR if self.clear else "\n") + s.render() + "\n")
-                    self.stream.flush()
+            self._show_until_stopped(executor, node)
         finally:
             executor.shutdown()
             node.destroy_node()
             rclpy.shutdown(context=context)
+
+    def _show_until_stopped(self, executor, node) -> None:
+        """Spin, and draw the view every REFRESH_S, until `stop()`."""
+        last = 0.0
+        while not self._stop.is_set():
+            executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            if now - last >= REFRESH_S:
+                last = now
+                self.state.on_graph(node.get_node_names())
+                self.stream.write((CLEAR if self.clear else "\n") + self.state.render() + "\n")
+                self.stream.flush()
+
+
+def stamp_ns(message) -> int:
+    """A message's header stamp [ns]."""
+    return message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+
+
+def listen(node, state: LiveState) -> None:
+    """`node`'s subscriptions that feed `state`: the states and references (best effort: a viewer never holds
+    the run back) and the diagnostics."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import JointTrajectory
+    qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
+    node.create_subscription(JointState, "/joint_states",
+                             lambda m: state.on_state(stamp_ns(m), m.name, m.position, m.effort), qos)
+    node.create_subscription(JointTrajectory, "/arm/reference",
+                             lambda m: state.on_reference(stamp_ns(m), m.joint_names, m.points[0].positions)
+                             if m.points else None, qos)
+    # Transient local like the sim's publisher: a view that matches the sim late (discovery under load) still
+    # gets the final status that ends it.
+    status_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node.create_subscription(DiagnosticArray, "/diagnostics", lambda m: [
+        state.on_diagnostic(st.name, st.message, {v.key: v.value for v in st.values}) for st in m.status],
+        status_qos)
 
 
 def watch_domain(domain: int) -> int:

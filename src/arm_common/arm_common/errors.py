@@ -3,7 +3,7 @@
 Exit codes (the README lists them):
   0 done · 1 internal error (its traceback goes to a log file whose path is printed) · 2 bad input (a setting, a
   file, a path) · 3 the run diverged · 4 a node failed or stopped answering · 5 a recording fault (the disk,
-  the recorder) · 130 interrupted (SIGINT or SIGTERM)
+  the recorder) · 130 interrupted (SIGINT, SIGTERM or SIGHUP)
 """
 from __future__ import annotations
 
@@ -29,6 +29,17 @@ STACKS_SIGNAL = signal.SIGUSR1
 # only the middleware's release is left. Fast DDS has hung in that release, rarely (a participant's or a QoS
 # event's destruction), and a launcher that must kill the process then keeps the code it had.
 EXIT_CODE_FILE_VARIABLE = "ARM_EXIT_CODE_FILE"
+# What a node stopped by a signal exits with, when its starter asks for another code than 130: `ros2 launch`
+# logs every non-zero exit as an [ERROR], and a Ctrl-C there is the user's own stop (the launch files ask 0).
+INTERRUPTED_EXIT_CODE_VARIABLE = "ARM_INTERRUPTED_EXIT_CODE"
+
+
+def process_exit_code(code: int, environ=os.environ) -> int:
+    """`code`, but 130 (stopped by a signal) as INTERRUPTED_EXIT_CODE_VARIABLE asks (a number 0-255)."""
+    asked = environ.get(INTERRUPTED_EXIT_CODE_VARIABLE, "")
+    if code != EXIT_INTERRUPTED or not asked.isdigit() or int(asked) > 255:
+        return code
+    return int(asked)
 
 
 def announce_exit_code(code: int) -> None:
@@ -57,7 +68,7 @@ class ArmError(Exception):
 
 
 class Interrupted(ArmError):
-    """SIGINT or SIGTERM stopped the work: `message` says what was kept and how to go on (exit 130)."""
+    """SIGINT, SIGTERM or SIGHUP stopped the work: `message` says what was kept and how to go on (exit 130)."""
 
     def __init__(self, message: str):
         super().__init__(message, EXIT_INTERRUPTED)

@@ -9,6 +9,7 @@ return to Python after each event.
 """
 from __future__ import annotations
 
+import contextlib
 import faulthandler
 import os
 import sys
@@ -28,12 +29,15 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from arm_common import cdr, dds_profile, intra_process, run_description
 from arm_common.errors import (EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, STACKS_SIGNAL,
-                                announce_exit_code)
+                               announce_exit_code, process_exit_code)
+from arm_common.launcher_death import die_with_launcher, launcher_pid
 from arm_common.lockstep import StepResponder
 from arm_common.parameters import Counters, Param, ParameterError, check_change, validate
+from arm_common.run_end import EndAfterRun
 from arm_common.readiness import (MATCHED_KEY, MATCHED_WRITERS_KEY, PUBLISHES_KEY, READY_TOPIC, SUBSCRIBES_KEY,
                                   Announcement, matched_value, parse_announcement, publishes_value,
                                   subscribes_value)
+from arm_common.stop_request import StopOnSignal
 
 # The per-step topics of a run: reliable, so lockstep never loses a step, with a deep history for a reader
 # that falls behind; volatile, so a late `ros2 topic echo` gets the live stream at once and not a history
@@ -50,9 +54,13 @@ LATCHED_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=Dura
 # /diagnostics: the latest statuses for a late reader (`arm watch` learns the run's end from the final one).
 STATUS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                         history=HistoryPolicy.KEEP_LAST, depth=10)
+# /robot_description: the URDF a simulated arm comes from, as robot_state_publisher latches it (depth 1).
+ROBOT_DESCRIPTION_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                                   history=HistoryPolicy.KEEP_LAST, depth=1)
 LATCHED_TOPICS = {run_description.TOPIC: LATCHED_QOS, "/arm/controller_design": LATCHED_QOS,
-                  "/diagnostics": STATUS_QOS}
+                  "/diagnostics": STATUS_QOS, "/robot_description": ROBOT_DESCRIPTION_QOS}
 SPIN_TIMEOUT_S = 0.05
+END_POLL_S = 0.25    # how often a node started by hand looks whether the run's end was long enough ago
 
 _TYPE_OF = {"float": Parameter.Type.DOUBLE, "int": Parameter.Type.INTEGER, "bool": Parameter.Type.BOOL,
             "str": Parameter.Type.STRING, "float_array": Parameter.Type.DOUBLE_ARRAY,
@@ -84,8 +92,10 @@ def declare_parameters(node: Node, schema: Iterable[Param]) -> dict:
     range; `run_node` turns that into exit code 2.
     """
     schema = tuple(schema)
-    overrides = {name: _plain(p.value) for name, p in node._parameter_overrides.items()
-                 if name != "use_sim_time"}
+    arrays = {p.name for p in schema if p.type.endswith("array")}
+    # A parameter file's `name: []` reaches rclpy as a value of no type (None): for our arrays, the empty one.
+    overrides = {name: [] if p.value is None and name in arrays else _plain(p.value)
+                 for name, p in node._parameter_overrides.items() if name != "use_sim_time"}
     try:
         values = validate(schema, overrides)
     except ParameterError as err:
@@ -93,8 +103,11 @@ def declare_parameters(node: Node, schema: Iterable[Param]) -> dict:
     from rcl_interfaces.msg import ParameterDescriptor
     for p in schema:
         # Read-only unless live: `ros2 param set` then refuses it with the reason instead of a silent no-op.
+        # An empty array has no element type for rclpy to infer: its type may change when it is set (the
+        # schema checks every value anyway).
         descriptor = ParameterDescriptor(description=p.description + (f" [{p.unit}]" if p.unit else ""),
-                                         additional_constraints="allowed " + p.allowed(), read_only=not p.live)
+                                         additional_constraints="allowed " + p.allowed(), read_only=not p.live,
+                                         dynamic_typing=p.name in arrays and not values[p.name])
         node.declare_parameter(p.name, values[p.name], descriptor, ignore_override=True)
         assert node.get_parameter(p.name).type_ == _TYPE_OF[p.type] or p.type.endswith("array")
     if isinstance(node, LockstepNode):
@@ -111,6 +124,7 @@ class LockstepNode(Node):
 
     intra_process = None   # rclpy's own endpoints (/rosout, /parameter_events) are made before it is set
     background_reader = False   # in a container, its readers are served after the loop's (the recorder)
+    ends_with_run = True   # started by hand, it ends after the sim's end of run (not the sim, nor the recorder)
 
     def __init__(self, name: str, **node_options):
         # node_options: e.g. cli_args=["--ros-args", "--params-file", f] when composed in one process.
@@ -187,6 +201,23 @@ class LockstepNode(Node):
         self.description_pub.publish(String(data=run_description.message(
             self.get_name(), self.cfg, self._live, changed_at_ns=int(stamp_ns), changed=changes)))
 
+    def end_after_run(self) -> None:
+        """Started by hand: end (exit 0) GRACE_S after the sim's final /diagnostics status (arm_common.run_end),
+        on the steady clock: a node on simulated time would wait for a /clock that no longer comes."""
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.clock import Clock, ClockType
+        end = EndAfterRun()
+
+        def on_statuses(msg) -> None:
+            for status in msg.status:
+                end.on_status(status.name, [v.key for v in status.values], time.monotonic())
+
+        def end_if_due() -> None:
+            if end.due(time.monotonic()):
+                self.done = True
+        self.create_dds_subscription(DiagnosticArray, "/diagnostics", on_statuses, STATUS_QOS)
+        self.create_timer(END_POLL_S, end_if_due, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
     def on_built(self) -> None:
         """Called once the node is built, so every endpoint of it exists: announce it (the recorder defers)."""
         self.announce_ready()
@@ -217,15 +248,26 @@ class LockstepNode(Node):
                 MATCHED_KEY: matched_value(readers), MATCHED_WRITERS_KEY: matched_value(writers)}
 
     def _announce_matches(self, force: bool = False) -> None:
-        if self._ready_pub is None:   # not announced yet: the first announcement carries the counts
+        # Not announced yet (the first announcement carries the counts), or a stop signal shut rclpy down: the
+        # poll may still fire once while the node closes, and a closing node has nothing to announce.
+        if self._ready_pub is None or not self.context.ok():
             return
         values = self.announcement_values()
         if values == self._announced_values and not force:
             return
         from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
         self._announced_values = values
-        self._ready_pub.publish(DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_name(), message="ready",
-                                                 values=[KeyValue(key=k, value=v) for k, v in values.items()]))
+        try:
+            self._ready_pub.publish(DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_name(),
+                                                     message="ready", values=[KeyValue(key=k, value=v)
+                                                                              for k, v in values.items()]))
+        except Exception:
+            if self.context.ok():
+                raise   # a real failure; only a publisher shut down under the poll is what stopping does
+
+    def destroy_node(self) -> None:
+        self._ready_pub = None   # a poll that still fires must not publish through a destroyed publisher
+        super().destroy_node()
 
     def own_announcement(self) -> Announcement:
         """What this node announces, as the others read it."""
@@ -333,52 +375,70 @@ def run_node(factory: Callable[[], LockstepNode], args=None, own_signals: bool =
     """Create the node, spin it until it is done or interrupted, and return the process exit code.
 
     `own_signals`: the node installs its own SIGINT/SIGTERM handlers (the recorder drains and closes its
-    file instead of letting rclpy tear the context down under it).
+    file instead of letting rclpy tear the context down under it). Otherwise the first signal asks the spin
+    to end (`StopOnSignal`; a second raises KeyboardInterrupt): rclpy's own handler raised KeyboardInterrupt
+    inside whichever callback ran, which the executor logged as `[FATAL] Exception in 'timers' callback`.
     """
     dump_stacks_on_request()
+    if die_with_launcher():
+        return EXIT_INTERRUPTED
     dds_profile.use_fast_announcements()
-    try:
-        if own_signals:
-            rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        else:
-            rclpy.init(args=args)
-    except Exception as err:  # a malformed --params-file fails here
-        print(f"error: cannot start: {err}", file=sys.stderr)
+    if not _init_rclpy(args):
         return EXIT_BAD_INPUT
+    with contextlib.nullcontext(None) if own_signals else StopOnSignal() as stop:
+        return _run(factory, lambda: False if stop is None else stop.requested())
+
+
+def _run(factory: Callable[[], LockstepNode], interrupted: Callable[[], bool]) -> int:
+    """run_node's body, rclpy started: build, spin until done or `interrupted()`, close, release."""
     executor = rclpy.experimental.EventsExecutor()
-    node = None
-    code = EXIT_INTERNAL   # what an exception that escapes (a callback's failure) leaves
+    node, code = None, EXIT_INTERNAL   # the code an exception that escapes (a callback's failure) leaves
     try:
         node = factory()
         executor.add_node(node)
+        if node.ends_with_run and launcher_pid(os.environ) is None:
+            node.end_after_run()
         node.on_built()
-        spin_until_done(executor, node)
+        spin_until_done(executor, node, interrupted)
         code = node.exit_code if node.done else node.exit_code_when_stopped()
-        return code
     except NodeStartError as err:
         print(f"error: {err}", file=sys.stderr)
         code = err.exit_code
-        return code
     except (KeyboardInterrupt, ExternalShutdownException):
-        code = EXIT_INTERRUPTED if node is None else node.exit_code_when_stopped()
-        return code
+        code = _stopped_code(node)
     except Exception:
-        if not rclpy.ok():
-            # SIGINT/SIGTERM shut rclpy down while a callback was publishing: a stop that was asked for.
-            code = EXIT_INTERRUPTED if node is None else node.exit_code_when_stopped()
-            return code
-        raise
+        if rclpy.ok():
+            raise
+        code = _stopped_code(node)   # SIGINT/SIGTERM shut rclpy down while a callback was publishing
     finally:
         if node is not None:
             node.close()
         announce_exit_code(code)
         release_middleware(executor, [] if node is None else [node])
+    return code
+
+
+def _init_rclpy(args) -> bool:
+    """rclpy.init without its signal handlers; False, said on stderr, when it refuses the arguments (a
+    malformed --params-file)."""
+    try:
+        rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    except Exception as err:
+        print(f"error: cannot start: {err}", file=sys.stderr)
+        return False
+    return True
+
+
+def _stopped_code(node: LockstepNode | None) -> int:
+    """A stop signal's exit code: 130 before the node was built, else the node's own (the sim's says whether
+    its run had ended)."""
+    return EXIT_INTERRUPTED if node is None else node.exit_code_when_stopped()
 
 
 def release_middleware(executor, nodes) -> None:
     """The executor, then the nodes' entities, then rclpy. In this order: destroyed the other way round, a
     publisher's QoS event outlived its publisher (its destruction waits while the executor holds it) and
-    freeing it later hung the process in the executor's shutdown (its stack, 2026-12-24)."""
+    freeing it later hung the process in the executor's shutdown (its stack dump showed it there)."""
     executor.shutdown()
     for node in nodes:
         node.destroy_node()
@@ -398,7 +458,7 @@ def main_for(factory: Callable[[], LockstepNode], own_signals: bool = False) -> 
         # process and lose its exit code.
         sys.stdout.flush()
         sys.stderr.flush()
-        os._exit(code)
+        os._exit(process_exit_code(code))
     main.node_factory = factory   # the composed mode builds the same node in its own process
     return main
 

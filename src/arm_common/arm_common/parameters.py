@@ -144,3 +144,9 @@ class Counters:
 
     def __getitem__(self, name: str) -> int:
         return self.values.get(name, 0)
+
+
+def control_period(description: str = "control period", default: float = 1e-3, max: float = 0.1,
+                   min: float = MIN_TS) -> Param:
+    """The `Ts` parameter every node with a control period declares (one declaration, one lower bound)."""
+    return Param("Ts", "float", default, description, "s", min=min, max=max)

@@ -9,8 +9,10 @@ reaches that reader. Two rules close that gap:
   the run's announced nodes declare (`unmatched`);
 - the simulator starts step 0 only when, for every announced node and for itself, every writer has matched
   as many readers, and every reader as many writers, as the announced nodes declare (`unmatched_endpoints`).
-Lockstep nodes get a lost step again (the sim re-sends), the recorder never would. No ROS here: the nodes
-call these with what rclpy tells them.
+Lockstep nodes get a lost step again (the sim re-sends), the recorder never would. Nodes started one by one
+(`ros2 run`) name no run: the sim then waits for whatever nodes announce themselves until they close the loop
+(`open_inputs`: every topic one of them reads has a writer among them). No ROS here: the nodes call these
+with what rclpy tells them.
 """
 from __future__ import annotations
 
@@ -104,3 +106,13 @@ def unmatched(announced: Mapping[str, Announcement], nodes: Iterable[str], match
     want = expected_writers(announced, nodes)
     missing.update({t: (have, want[t]) for t, have in matched.items() if have < want[t]})
     return missing
+
+
+def open_inputs(announced: Mapping[str, Announcement], observers: Iterable[str] = ()) -> dict[str, str]:
+    """The loop's inputs that no announced node writes: {"<node> <topic>": "no writer announced"} for every
+    topic an announced node reads and none declares it publishes. `observers` (the recorder: it reads every
+    topic a run may have) are not held to it. Empty: the announced nodes close the loop."""
+    written = expected_writers(announced, announced)
+    skip = set(observers)
+    return {f"{n} {topic}": "no writer announced" for n, a in sorted(announced.items()) if n not in skip
+            for topic in sorted(a.subscribes) if written[topic] == 0}

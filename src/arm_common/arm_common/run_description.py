@@ -9,9 +9,10 @@ the analysis reads, so a bag started by `ros2 launch`, `ros2 run` or `arm run` i
 """
 from __future__ import annotations
 
-import json
 import math
 from typing import Iterable
+
+from arm_common import strict_json
 
 TOPIC = "/arm/run_description"
 TYPE = "std_msgs/msg/String"
@@ -22,13 +23,13 @@ WHOLE_RUN = (0.0, math.inf)
 def message(node: str, parameters: dict, live: Iterable[str], changed_at_ns: int | None = None,
             changed: dict | None = None) -> str:
     """The JSON text of one node's description (`changed_at_ns`: None at start, else the step of a change)."""
-    return json.dumps({"node": node, "parameters": parameters, "live": sorted(live),
-                       "changed_at_ns": changed_at_ns, "changed": changed or {}})
+    return strict_json.dumps({"node": node, "parameters": parameters, "live": sorted(live),
+                              "changed_at_ns": changed_at_ns, "changed": changed or {}})
 
 
 def sim_description(scenario: str, settings: dict, window) -> dict:
     """The sim parameters that describe the run: the scenario's name, its settings (JSON) and window [s]."""
-    return {"scenario": scenario, "run_settings": json.dumps(settings, sort_keys=True, default=str),
+    return {"scenario": scenario, "run_settings": strict_json.dumps(settings, sort_keys=True),
             "window": [float(v) for v in window]}
 
 
@@ -47,7 +48,7 @@ class DamagedDescription(ValueError):
 def _parsed(text: str) -> dict:
     """One message, checked against the shape `message` writes."""
     try:
-        item = json.loads(text)
+        item = strict_json.loads(text)
     except ValueError as err:
         raise DamagedDescription(f"not JSON ({err})") from None
     if not isinstance(item, dict) or not isinstance(item.get("node"), str):
@@ -69,7 +70,7 @@ def _sim_fields(sim: dict) -> dict:
         info["scenario"] = sim["scenario"]
     if sim.get("run_settings"):
         try:
-            info["settings"] = json.loads(sim["run_settings"])
+            info["settings"] = strict_json.loads(sim["run_settings"])
         except (TypeError, ValueError) as err:
             raise DamagedDescription(f"the sim's run_settings are not JSON ({err})") from None
     window = sim.get("window")

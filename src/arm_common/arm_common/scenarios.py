@@ -1,34 +1,27 @@
 """Scenario files: a named set of settings (`--set key=value` overrides them) and the analysis window."""
 from __future__ import annotations
 
-import importlib.util
 import math
 from dataclasses import dataclass, field
+import sys
 from pathlib import Path
 
 import yaml
 
+from arm_common.paths import package_data_dirs
+
 
 def package_scenario_dirs(package: str) -> list[Path]:
-    """A package's `scenarios/` folders: in its source tree (a checkout, a symlink install) and its installed
-    share/ copy (a ROS install)."""
-    dirs = []
-    spec = importlib.util.find_spec(package)
-    if spec is not None and spec.origin:
-        dirs.append(Path(spec.origin).resolve().parents[1] / "scenarios")
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        dirs.append(Path(get_package_share_directory(package)) / "scenarios")
-    except Exception:  # not installed: the source tree is enough
-        pass
-    return [d for d in dirs if d.is_dir()]
+    """A package's `scenarios/` folders (arm_common.paths.package_data_dirs)."""
+    return package_data_dirs(package, "scenarios")
 
 
 def scenario_dirs() -> list[Path]:
     """Every registered system's scenario folders (arm_common.system)."""
     from arm_common import system
     dirs = []
-    for package in dict.fromkeys(s.scenarios for s in system.registry().values()):
+    warn = lambda line: print(f"warning: {line}; its scenarios are left out", file=sys.stderr)
+    for package in dict.fromkeys(s.scenarios for s in system.loadable(warn).values()):
         dirs += [d for d in package_scenario_dirs(package) if d not in dirs]
     return dirs
 
@@ -51,12 +44,13 @@ class Scenario:
 
 
 def parse_value(text: str):
-    """`--set` values: YAML scalars (1e-3, true, pd_ff, .inf)."""
-    value = yaml.safe_load(text)
-    return value
+    """A `--set` value: a YAML 1.1 scalar (1.0e-3, 20, true, pd_ff, .inf). YAML 1.1 reads a number in exponent
+    form only with a dot in its mantissa: 1e-3 is the string '1e-3' (arm_bringup.sweep writes 1.0e-3)."""
+    return yaml.safe_load(text)
 
 
 def parse_sets(pairs: list[str]) -> dict:
+    """`--set key=value` pairs as settings (split at the first '='; ValueError for a pair without one)."""
     out = {}
     for pair in pairs:
         if "=" not in pair:

@@ -1,4 +1,4 @@
-"""Stop long work between two of its steps on SIGINT or SIGTERM, instead of dying in the middle of one.
+"""Stop long work between two of its steps on SIGINT, SIGTERM or SIGHUP, instead of dying in the middle of one.
 
     with StopOnSignal() as stop:
         optimise(..., should_stop=stop.requested)   # asked between generations
@@ -12,7 +12,7 @@ from __future__ import annotations
 import signal
 import threading
 
-SIGNALS = (signal.SIGINT, signal.SIGTERM)
+SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 class StopOnSignal:

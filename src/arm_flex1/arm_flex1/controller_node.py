@@ -6,12 +6,11 @@ latched on /arm/controller_design, so it travels inside the recording. A re-sent
 """
 from __future__ import annotations
 
-import json
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from arm_common import messages
+from arm_common import messages, strict_json
 from arm_common.lockstep import StepResponder
 from arm_common.node_runtime import LATCHED_QOS, RUN_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
 from arm_flex1.controller import FLEX1_CONTROLLER_PARAMETERS, controller_from_config
@@ -28,7 +27,7 @@ class Flex1ControllerNode(LockstepNode):
             raise NodeStartError(f"flex1_controller: parameters 'Q' = {c['Q']}, 'R' = {c['R']}: {err}") from err
         self.pub = self.create_publisher(JointState, "/arm/current/feedback", RUN_QOS)
         self.design_pub = self.create_publisher(String, "/arm/controller_design", LATCHED_QOS)
-        self.design_pub.publish(String(data=json.dumps(design)))
+        self.design_pub.publish(String(data=strict_json.dumps(design)))
         self.get_logger().info(f"LQR about q1* = {c['setpoint']:g} rad: K = {self.law.K.round(4).tolist()}, "
                                f"i* = {self.law.i_star:.4g} A")
         responder = StepResponder(("state",), self.respond, self.pub.publish)

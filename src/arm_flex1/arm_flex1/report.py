@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from arm_analysis import loop_timing, report_writer
-from arm_analysis.load import Recording, as_recording
+from arm_analysis.recording import Recording, as_recording
 from arm_analysis.step_metrics import held_rms, step_metrics
 from arm_common.errors import ArmError, RecordingUnreadable
 from arm_flex1.model import JOINT_NAMES, MOTOR_NAMES

@@ -13,6 +13,7 @@ import numpy as np
 
 from arm_common.motor_law import MotorLaw
 from arm_common.parameters import ParameterError, validate
+from arm_common.settings_router import SettingsRouter
 from arm_common.system import Conformance, NodeSpec, System
 from arm_flex1.controller import FLEX1_CONTROLLER_PARAMETERS, controller_from_config
 from arm_flex1.model import FLEX1_MODEL_PARAMETERS, JOINT_NAMES, MOTOR_NAMES
@@ -25,24 +26,16 @@ FIXED = {"system": "flex1", "command": "zoh", "use_feedforward": False,
 PLANT_PREFIX = "plant."
 
 
-def _pick(schema, settings: dict) -> dict:
-    names = {p.name for p in schema}
-    return {k: v for k, v in settings.items() if k in names}
-
-
 def flex1_nodes(settings: dict) -> list[NodeSpec]:
     """controller, driver, sim (the sim last), their parameters unvalidated; ParameterError for a bad setting."""
-    sim_parameters = sim_schema("flex1")
-    settable = {p.name for schema in (FLEX1_CONTROLLER_PARAMETERS, DRIVER_PARAMETERS, sim_parameters)
-                for p in schema} - {"wait_for_nodes", *FIXED}
-    settable |= {PLANT_PREFIX + p.name for p in FLEX1_MODEL_PARAMETERS}
-    unused = sorted(set(settings) - settable)
-    if unused:
-        raise ParameterError(unused[0], settings[unused[0]],
-                             "a setting of the flex1 stack: " + ", ".join(sorted(settable)))
+    router = SettingsRouter("flex1", {"flex1_controller": FLEX1_CONTROLLER_PARAMETERS,
+                                      "current_driver": DRIVER_PARAMETERS, "sim": sim_schema("flex1")},
+                            derived=frozenset({"wait_for_nodes", *FIXED}),
+                            prefixed=tuple(PLANT_PREFIX + p.name for p in FLEX1_MODEL_PARAMETERS))
+    router.check(settings)
     require_ideal_drive("flex1", settings)
     s = {**settings, **FIXED}
-    controller = _pick(FLEX1_CONTROLLER_PARAMETERS, s)
+    controller = router.params("flex1_controller", s)
     try:   # weights without a stabilising LQR stop the run here, before any process starts
         controller_from_config(validate(FLEX1_CONTROLLER_PARAMETERS, controller))
     except ValueError as err:
@@ -51,20 +44,20 @@ def flex1_nodes(settings: dict) -> list[NodeSpec]:
         raise ParameterError("Q", controller.get("Q"), f"weights with a stabilising LQR ({err})") from err
     nodes = [
         NodeSpec("arm_flex1", "flex1_controller", "flex1_controller", controller, FLEX1_CONTROLLER_PARAMETERS),
-        NodeSpec("arm_motor_drive", "current_driver", "current_driver", _pick(DRIVER_PARAMETERS, s),
+        NodeSpec("arm_motor_drive", "current_driver", "current_driver", router.params("current_driver", s),
                  DRIVER_PARAMETERS),
     ]
-    sim = {**_pick(sim_parameters, s),
+    sim = {**router.params("sim", s),
            **{k[len(PLANT_PREFIX):]: v for k, v in s.items() if k.startswith(PLANT_PREFIX)}}
     sim["wait_for_nodes"] = ",".join([n.name for n in nodes] + ["recorder"])
-    nodes.append(NodeSpec("arm_sim", "sim", "sim", sim, sim_parameters))
+    nodes.append(NodeSpec("arm_sim", "sim", "sim", sim, router.schemas["sim"]))
     return nodes
 
 
 def flex1_twin(nodes: list[NodeSpec]):
     """The same loop without middleware, from the nodes' validated parameters and the nodes' own objects."""
     from arm_flex1.controller import controller_from_config, state_of
-    from arm_flex1.plant import plant_from_config
+    from arm_common.system import get   # the sim's plant: its own model, or a URDF of it
     from arm_motor_drive.driver import driver_from_config
     from arm_sim.divergence import DivergenceCheck
     from arm_sim.twin import run_lockstep
@@ -78,7 +71,7 @@ def flex1_twin(nodes: list[NodeSpec]):
         feedback = MotorLaw(current=np.array([law.current(state_of(m.position, m.velocity))]))
         return driver.compose(feedback, None, drv["Ts"])
 
-    run = run_lockstep(plant_from_config(sim), step_law, sim["Ts"], sim["duration"],
+    run = run_lockstep(get("flex1").make_plant(sim), step_law, sim["Ts"], sim["duration"],
                        DivergenceCheck(sim["divergence_limit"]))
     run.extra["x_star"] = law.x_star
     return run

@@ -7,16 +7,15 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 
-from arm_common import cdr, commands, messages
+from arm_common import cdr, messages, motor_command
 from arm_common.diagnostics import ERROR, OK, WARN, diagnostic_array
 from arm_common.lockstep import StampJoin
 from arm_common.motor_law import MotorLaw
 from arm_common.node_runtime import RUN_QOS, STATUS_QOS, LockstepNode, NodeStartError, declare_parameters, main_for
-from arm_motor_drive.driver import motor_names
+from arm_motor_drive.motors import motor_names
 from arm_motor_drive.parameters import DRIVER_PARAMETERS
 from arm_motor_drive.step import INPUT_TOPICS, DriverStep, drive_names
 from arm_motor_drive.watchdog import Watchdog
@@ -33,7 +32,7 @@ class CurrentDriverNode(LockstepNode):
         except ValueError as err:
             raise NodeStartError(f"current_driver: {err}") from err
         self.join = StampJoin(("state", "feedback", "feedforward") if c["use_feedforward"] else ("state", "feedback"))
-        self.pub = self.create_publisher(JointState, commands.command_topic(c["command"]), RUN_QOS)
+        self.pub = self.create_publisher(JointState, motor_command.command_topic(c["command"]), RUN_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATUS_QOS)
         self.drive_pub = None if self.driver.drive is None else self.create_publisher(JointState, "/arm/drive", RUN_QOS)
         self.drive_names = drive_names(self.motors)
@@ -48,15 +47,16 @@ class CurrentDriverNode(LockstepNode):
         self.create_timer(min(0.05, c["watchdog_s"] / 4), self.on_watchdog)
 
     def on_state(self, stamp: int, msg: cdr.JointStateData | None):
+        speeds = self.driver.speeds
         try:
-            omega = None if msg is None else messages.state_vector(msg, self.motors)[1::2]
+            omega = None if msg is None else speeds.of(messages.state_vector(msg, speeds.joints)[1::2])
         except KeyError as err:
             self.driver.counters.add("malformed")
             self.get_logger().error(f"malformed state at stamp {stamp}: missing {err}")
             omega = np.full(len(self.motors), np.nan)
         if self.watchdog.state_arrived(stamp, time.monotonic(), self.join.last_answered):
             self.publish_step(stamp, *self.driver.safe(self.cfg["watchdog_command"], omega),
-                              flags=commands.watchdog_flags(self.watchdog.tripped))
+                              flags=motor_command.watchdog_flags(self.watchdog.tripped))
         else:
             self.offer("state", stamp, omega)
 
@@ -68,14 +68,14 @@ class CurrentDriverNode(LockstepNode):
             info.node_name for info in self.get_publishers_info_by_topic(INPUT_TOPICS[name])))
         self.get_logger().error(text)
         self.publish_step(stamp, *self.driver.safe(self.cfg["watchdog_command"], have.get("state")),
-                          flags=commands.watchdog_flags(self.watchdog.tripped))
+                          flags=motor_command.watchdog_flags(self.watchdog.tripped))
         self.publish_diagnostics(stamp, ERROR, text)
 
     def publish_step(self, stamp: int, law: MotorLaw, drive_values, flags=()) -> None:
         """Send a step's command (and its /arm/drive values first); it is the cached answer to a re-sent state."""
         if drive_values is not None:
             self.drive_pub.publish(messages.joint_state(stamp, self.drive_names, effort=drive_values))
-        out = commands.command_message(stamp, self.policy, self.joints, self.motors, law, flags)
+        out = motor_command.command_message(stamp, self.policy, self.joints, self.motors, law, flags)
         self.join.answered(stamp, out)
         self.pub.publish(out)
 
@@ -84,7 +84,7 @@ class CurrentDriverNode(LockstepNode):
         try:
             if name == "feedforward":
                 return messages.currents(msg, self.motors)
-            return commands.read_law(msg, self.policy, self.joints, self.motors)
+            return motor_command.read_law(msg, self.policy, self.joints, self.motors)
         except (KeyError, IndexError) as err:
             self.driver.counters.add("malformed")
             self.get_logger().error(f"malformed {name} message at stamp {msg.stamp_ns}: missing {err}")
@@ -119,7 +119,7 @@ class CurrentDriverNode(LockstepNode):
         self.diag_pub.publish(diagnostic_array("current_driver", "arm_motor_drive", level, text, stamp, values))
 
     def close(self, ack_timeout_s: float = 3.0):
-        if self.driver.steps and rclpy.ok():
+        if self.driver.steps and self.context.ok():
             self.publish_diagnostics(self.join.last_answered or 0, OK, "final counts")
         super().close(ack_timeout_s)
 

@@ -6,8 +6,8 @@ policy: law = (U_fb,held + U_ff, K, x̃, dx̃/dt)     executed over the step by 
 A command is rejected when any value is NaN/inf or its magnitude exceeds `reject_above` (a sanity bound,
 far beyond any current limit: a corrupt command, not a large one). A rejected command never reaches the
 plant: the driver sends its safe command instead (`hold`: the last accepted one; `zero`), counts the
-rejection and says so on /diagnostics. Saturation (`current_limit`) and the slew limit (`slew_rate`, zoh
-only) are applied to accepted commands and counted as well.
+rejection and says so on /diagnostics. Saturation and the slew limit (`slew_rate`, zoh only) are applied to
+accepted commands and counted as well; motor j saturates at min(current_limit, motor_current_limit_j).
 """
 from __future__ import annotations
 
@@ -18,12 +18,14 @@ import numpy as np
 
 from arm_common.motor_law import MotorLaw
 from arm_common.parameters import Counters
+from arm_motor_drive.motors import motor_names, per_motor
 
 
 @dataclass
 class DriverConfig:
     n_motors: int = 2
-    current_limit: float = math.inf    # A
+    current_limit: float = math.inf    # A, every motor's (the law carries it to the plant)
+    motor_current_limit: np.ndarray | None = None   # A, per motor besides current_limit (None: none)
     slew_rate: float = math.inf        # A/s (zoh)
     reject_above: float = 1e9          # A
     on_reject: str = "hold"
@@ -100,21 +102,25 @@ class CurrentDriver:
             if np.any(slewed != current):
                 self.counters.add("slew_limited")
             current = slewed
-        if math.isfinite(self.config.current_limit):
-            limited = np.clip(current, -self.config.current_limit, self.config.current_limit)
-            if np.any(limited != current):
-                self.counters.add("saturated")
-            current = limited
-        return current
+        return self._saturate(current)
 
-
-def motor_names(c: dict) -> tuple[str, ...]:
-    """The motors of a `current_driver` configuration, in order."""
-    return tuple(n for n in c["motors"].split(",") if n)
+    def _saturate(self, current: np.ndarray) -> np.ndarray:
+        """|i_j| ≤ min(current_limit, motor_current_limit_j), counted when it acts."""
+        bound = self.config.current_limit
+        if self.config.motor_current_limit is not None:
+            bound = np.minimum(bound, self.config.motor_current_limit)
+        elif not math.isfinite(bound):   # the common case without a limit: no clip to pay for
+            return current
+        limited = np.clip(current, -bound, bound)
+        if np.any(limited != current):
+            self.counters.add("saturated")
+        return limited
 
 
 def driver_from_config(c: dict) -> CurrentDriver:
-    """The driver law of a `current_driver` configuration (its parameter names)."""
+    """The driver law of a `current_driver` configuration (its parameter names). ValueError: a per-motor limit
+    that does not hold one value per motor."""
+    motor_limit = per_motor(c, "current_limit") if len(c["motor_current_limit"]) else None
     return CurrentDriver(DriverConfig(n_motors=len(motor_names(c)), current_limit=c["current_limit"],
-                                      slew_rate=c["slew_rate"], reject_above=c["reject_above"],
-                                      on_reject=c["on_reject"]))
+                                      motor_current_limit=motor_limit, slew_rate=c["slew_rate"],
+                                      reject_above=c["reject_above"], on_reject=c["on_reject"]))

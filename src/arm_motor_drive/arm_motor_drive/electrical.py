@@ -13,8 +13,10 @@ voltage saturates in the direction of the error (anti-windup).
   voltage with the real current ripple.
 
 Each constant-voltage segment is integrated exactly, i(s) = i∞ + (i0 − i∞)·e^(−s/τ) with i∞ = (V − k_b ω)/R_a
-and τ = L_a/R_a, and so are ∫i and ∫i² (mean current, supply energy ∫V·i, copper loss ∫R_a·i²). The motor
-velocity ω is held over the control period: the drive reads it from the step's /joint_states.
+and τ = L_a/R_a, and so are ∫i and ∫i² (mean current, supply energy ∫V·i, copper loss ∫R_a·i²). The motor's
+shaft speed ω is held over the control period: the driver reads it from the step's /joint_states
+(`arm_motor_drive.motors`). Each motor has its own armature (R_a, L_a, k_b) and its own loop; the motors share
+no electrical state.
 """
 from __future__ import annotations
 
@@ -22,6 +24,8 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
+
+from arm_motor_drive.motors import per_motor
 
 
 @dataclass(frozen=True)
@@ -80,57 +84,75 @@ def segment(i0, v, emf, s, drive: ArmatureDrive):
 
 
 class ElectricalDrive:
-    """The drives of `n_motors` motors, stepped one control period at a time."""
+    """The drives of the motors, one `ArmatureDrive` each (in `motors` order), stepped one control period at a
+    time; each motor's loop is its own (the motors share no electrical state)."""
 
-    def __init__(self, drive: ArmatureDrive, n_motors: int, period: float):
-        self.drive = drive
-        self.n = drive.sub_periods(period)
-        self.h = period / self.n
+    def __init__(self, drives, period: float):
+        self.drives = tuple(drives)
+        self.n = [d.sub_periods(period) for d in self.drives]
         self.period = period
-        self.current = np.zeros(n_motors)      # armature currents [A]
-        self.integrator = np.zeros(n_motors)   # PI integrator [V]
+        m = len(self.drives)
+        self.current = np.zeros(m)      # armature currents [A]
+        self.integrator = np.zeros(m)   # PI integrator [V]
 
     def run(self, i_ref, omega) -> PeriodResult:
-        d, h = self.drive, self.h
-        kp, ki = d.gains
+        """One control period: per motor the reference i_ref [A], its shaft speed omega [rad/s] held."""
         i_ref = np.asarray(i_ref, dtype=float)
-        emf = d.k_b * np.asarray(omega, dtype=float)
-        m = len(self.current)
-        charge, square, work, volt_time, saturated = (np.zeros(m) for _ in range(5))
-        for _ in range(self.n):
-            for j in range(m):
-                error = i_ref[j] - self.current[j]
-                wanted = kp * error + self.integrator[j] + emf[j]
-                v = min(max(wanted, -d.V_s), d.V_s)
-                if v != wanted:
-                    saturated[j] += h
-                if v == wanted or (wanted > v) != (error > 0):
-                    self.integrator[j] += ki * h * error
-                if d.switching:
-                    # Centre-aligned: the sample at the period's start sits mid-pulse, where the
-                    # triangular ripple crosses its mean (edge-aligned sampling would bias the loop).
-                    duty = (1 + v / d.V_s) / 2
-                    pieces = ((-d.V_s, (1 - duty) * h / 2), (d.V_s, duty * h), (-d.V_s, (1 - duty) * h / 2))
-                else:
-                    pieces = ((v, h),)
-                for volts, s in pieces:
-                    if s <= 0:
-                        continue
-                    self.current[j], q, q2 = segment(self.current[j], volts, emf[j], s, d)
-                    charge[j] += q
-                    square[j] += q2
-                    work[j] += volts * q
-                volt_time[j] += v * h
+        omega = np.asarray(omega, dtype=float)
+        m = len(self.drives)
+        charge, square, work, volt_time, saturated, copper = (np.zeros(m) for _ in range(6))
+        for j, d in enumerate(self.drives):
+            charge[j], square[j], work[j], volt_time[j], saturated[j] = self._motor_period(j, d, i_ref[j],
+                                                                                           d.k_b * omega[j])
+            copper[j] = d.R_a * square[j]
         T = self.period
         return PeriodResult(i_ref=i_ref.copy(), i_mean=charge / T, i_end=self.current.copy(),
-                            v_mean=volt_time / T, v_saturated_s=saturated, energy_j=work,
-                            copper_j=d.R_a * square)
+                            v_mean=volt_time / T, v_saturated_s=saturated, energy_j=work, copper_j=copper)
+
+    def _motor_period(self, j: int, d: ArmatureDrive, i_ref: float, emf: float):
+        """Motor j over the control period, PWM period by PWM period: (∫i, ∫i², ∫V·i, ∫V, time saturated)."""
+        h = self.period / self.n[j]
+        kp, ki = d.gains
+        # Python floats through the loop (numpy's scalars cost several times as much; the same IEEE doubles).
+        i, integrator, i_ref, emf = float(self.current[j]), float(self.integrator[j]), float(i_ref), float(emf)
+        charge = square = work = volt_time = saturated = 0.0
+        for _ in range(self.n[j]):
+            error = i_ref - i
+            wanted = kp * error + integrator + emf
+            v = min(max(wanted, -d.V_s), d.V_s)
+            if v != wanted:
+                saturated += h
+            if v == wanted or (wanted > v) != (error > 0):
+                integrator += ki * h * error
+            for volts, s in pieces(v, h, d):
+                if s <= 0:
+                    continue
+                i, q, q2 = segment(i, volts, emf, s, d)
+                charge += q
+                square += q2
+                work += volts * q
+            volt_time += v * h
+        self.current[j], self.integrator[j] = i, integrator
+        return charge, square, work, volt_time, saturated
 
 
-def drive_from_config(c: dict, n_motors: int) -> ElectricalDrive | None:
-    """The drive of a `current_driver` configuration (its parameter names); None for mode=ideal."""
+def pieces(v: float, h: float, d: ArmatureDrive) -> tuple:
+    """The bridge's constant-voltage pieces over one PWM period of mean voltage v: (volts, duration) pairs.
+
+    Centre-aligned switching: the sample at the period's start sits mid-pulse, where the triangular ripple
+    crosses its mean (edge-aligned sampling would bias the loop)."""
+    if not d.switching:
+        return ((v, h),)
+    duty = (1 + v / d.V_s) / 2
+    return ((-d.V_s, (1 - duty) * h / 2), (d.V_s, duty * h), (-d.V_s, (1 - duty) * h / 2))
+
+
+def drive_from_config(c: dict) -> ElectricalDrive | None:
+    """The drive of a `current_driver` configuration (its parameter names); None for mode=ideal. Each motor gets
+    its own R_a, L_a and k_b (`arm_motor_drive.motors.per_motor`); V_s, the PWM and the bandwidth are shared."""
     if c["mode"] == "ideal":
         return None
-    drive = ArmatureDrive(c["R_a"], c["L_a"], c["k_b"], c["V_s"], c["pwm_hz"], c["bandwidth_hz"],
-                          switching=c["mode"] == "switching")
-    return ElectricalDrive(drive, n_motors, c["Ts"])
+    drives = [ArmatureDrive(R_a, L_a, k_b, c["V_s"], c["pwm_hz"], c["bandwidth_hz"],
+                            switching=c["mode"] == "switching")
+              for R_a, L_a, k_b in zip(*(per_motor(c, name).tolist() for name in ("R_a", "L_a", "k_b")))]
+    return ElectricalDrive(drives, c["Ts"])

@@ -1,5 +1,5 @@
 """The current driver's parameter schema."""
-from arm_common.parameters import MIN_TS, Param
+from arm_common.parameters import Param, control_period
 
 DRIVER_PARAMETERS = (
     Param("joints", "str", "link1,link2,motor1,motor2", "joints of the state, in order (the law's columns)"),
@@ -7,7 +7,7 @@ DRIVER_PARAMETERS = (
     Param("command", "str", "policy", "zoh: send a current per step; policy: send the law over the step",
           choices=("zoh", "policy")),
     Param("use_feedforward", "bool", True, "wait for /arm/current/feedforward as well as the feedback"),
-    Param("Ts", "float", 1e-3, "control period (for the slew limit)", "s", min=MIN_TS, max=0.1),
+    control_period("control period (for the slew limit)"),
     Param("current_limit", "float", float("inf"), "largest |current| delivered to a motor", "A",
           min=0.0, allow_inf=True, live=True),
     Param("slew_rate", "float", float("inf"), "largest current change per second (zoh)", "A/s",
@@ -34,6 +34,18 @@ DRIVER_PARAMETERS = (
           "of PWM periods per Ts)", "Hz", min=10.0, max=1e9),
     Param("bandwidth_hz", "float", 1_000.0, "current-loop bandwidth (at most pwm_hz/4)", "Hz",
           min=0.1, max=2.5e8),
+    Param("motor_R_a", "float_array", [], "armature resistance per motor, in `motors` order ([]: R_a for every "
+          "motor)", "Ω", min=1e-9, max=1e4),
+    Param("motor_L_a", "float_array", [], "armature inductance per motor ([]: L_a for every motor)", "H",
+          min=1e-9, max=10.0),
+    Param("motor_k_b", "float_array", [], "back-EMF constant per motor, motor side ([]: k_b for every motor)",
+          "V·s/rad", min=0.0, max=1e3),
+    Param("motor_current_limit", "float_array", [], "largest |current| per motor, besides current_limit ([]: "
+          "current_limit alone)", "A", min=0.0, allow_inf=True),
+    Param("motor_joints", "str", "", "the state joint whose velocity turns each motor, in `motors` order (a rotor, "
+          "or the link of a rigid transmission; '': the motors' own names)"),
+    Param("reductions", "float_array", [], "each motor's reduction N: its shaft speed is N times its joint's "
+          "velocity ([]: 1 for every motor)", min=1e-12, max=1e12),
     Param("diagnostics_every", "int", 1000, "publish /diagnostics every this many steps", min=1,
           max=10_000_000),
 )
@@ -55,4 +67,5 @@ def require_ideal_drive(system: str, settings: dict) -> None:
     from arm_common.parameters import ParameterError
     mode = settings.get("mode", "ideal")
     if mode != "ideal":
-        raise ParameterError("mode", mode, f"'ideal' for {system} (the electrical drive is modelled for flex2)")
+        raise ParameterError("mode", mode, f"'ideal' for {system} (the electrical drive is modelled for flex2 and "
+                             "arms from a URDF)")

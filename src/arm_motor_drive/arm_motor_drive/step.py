@@ -10,16 +10,18 @@ from __future__ import annotations
 import numpy as np
 
 from arm_common.motor_law import MotorLaw
-from arm_motor_drive.driver import CurrentDriver, driver_from_config, motor_names
+from arm_motor_drive.driver import CurrentDriver, driver_from_config
 from arm_motor_drive.electrical import PERIOD_QUANTITIES, ElectricalDrive, drive_from_config
+from arm_motor_drive.motors import MotorSpeeds, speeds_from_config
 
 # The driver's inputs besides the state, and their topics.
 INPUT_TOPICS = {"feedback": "/arm/current/feedback", "feedforward": "/arm/current/feedforward"}
 
 
 class DriverStep:
-    def __init__(self, driver: CurrentDriver, drive: ElectricalDrive | None, Ts: float):
+    def __init__(self, driver: CurrentDriver, drive: ElectricalDrive | None, Ts: float, speeds: MotorSpeeds):
         self.driver, self.drive, self.Ts = driver, drive, Ts
+        self.speeds = speeds    # which state joint turns each motor (the back-EMF's ω = N v)
         self.n_motors = driver.config.n_motors
         self.steps = 0                  # steps answered by the law (the watchdog's safe commands apart)
         self.reported_rejections = 0
@@ -27,12 +29,13 @@ class DriverStep:
     @classmethod
     def from_config(cls, c: dict) -> "DriverStep":
         """From a `current_driver` configuration. ValueError: an electrical drive with a policy law (the law
-        runs continuously inside the sim, where no sampled drive can sit), or a drive that cannot be built."""
+        runs continuously inside the sim, where no sampled drive can sit), or a drive that cannot be built (a
+        per-motor array without one value per motor)."""
         if c["mode"] != "ideal" and c["command"] != "zoh":
             raise ValueError(f"parameter 'mode' = {c['mode']!r} is invalid with command={c['command']!r}: allowed "
                              "'ideal' (the electrical drive samples at the PWM rate; a policy law is executed "
                              "continuously by the simulator)")
-        return cls(driver_from_config(c), drive_from_config(c, len(motor_names(c))), c["Ts"])
+        return cls(driver_from_config(c), drive_from_config(c), c["Ts"], speeds_from_config(c))
 
     @property
     def counters(self):

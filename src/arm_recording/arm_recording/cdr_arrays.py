@@ -54,62 +54,80 @@ def series(raws: list[bytes], layout_of, on_malformed=None) -> tuple[np.ndarray,
     A message whose bytes are not the topic's CDR raises ValueError; with `on_malformed(i, reason)` it is
     reported there and left out instead, as a node drops it on arrival (so the rows are the well-formed ones).
     """
-    first, skipped = None, 0     # the first well-formed message gives the layout of the fast path
-    for skipped, raw in enumerate(raws):
-        try:
-            first = _layout(skipped, raw, layout_of)
-            break
-        except ValueError as err:
-            if on_malformed is None:
-                raise
-            on_malformed(skipped, str(err))
+    skipped, first = _first_well_formed(raws, layout_of, on_malformed)
     if first is None:
         return np.zeros(0, dtype=np.int64), [], []
     raws = raws[skipped:]
-    names = list(first.names)
-    width = len(names)
-    same = np.array([len(r) == first.length for r in raws])
-    keep = np.ones(len(raws), dtype=bool)
     stamps = np.empty(len(raws), dtype=np.int64)
-    fast: list[tuple[int, np.ndarray]] = []    # (array index, values of the rows in `idx`)
-    idx = np.flatnonzero(same)
-    if len(idx):
-        block = np.frombuffer(b"".join(raws[i] for i in idx), dtype=np.uint8).reshape(len(idx), first.length)
-        # Same length is not same layout: every byte but the stamp and the array payloads must match.
-        structural = np.zeros(first.length, dtype=bool)
-        for a, b in first.structure():
-            structural[a:b] = True
-        alike = np.all(block[:, structural] == block[0, structural], axis=1)
-        same[idx[~alike]] = False
-        idx, block = idx[alike], block[alike]
-        sec = block[:, first.stamp_offset:first.stamp_offset + 4].copy().view("<i4")[:, 0].astype(np.int64)
-        nsec = block[:, first.stamp_offset + 4:first.stamp_offset + 8].copy().view("<u4")[:, 0].astype(np.int64)
-        stamps[idx] = sec * 1_000_000_000 + nsec
-        fast = [(k, block[:, offset:offset + 8 * n].copy().view("<f8"))
-                for k, (offset, n) in enumerate(first.arrays) if n]
-    slow = []
+    alike, stamps_alike, values_alike = _rows_like(raws, first)
+    stamps[alike] = stamps_alike
+    others = np.setdiff1d(np.arange(len(raws)), alike)
+    names = list(first.names)
+    laid_out, malformed = _other_layouts(raws, others, skipped, layout_of, on_malformed, names)
+    out = [np.full((len(raws), len(names)), np.nan) for _ in first.arrays]
+    for k, values in values_alike.items():
+        out[k][alike, :len(first.names)] = values
     column = {n: c for c, n in enumerate(names)}
-    for i in np.flatnonzero(~same):
+    for i, lay in laid_out:
+        stamps[i] = stamp_of(raws[i])
+        cols = [column[n] for n in lay.names]
+        for k, (offset, n) in enumerate(lay.arrays):
+            if n:
+                out[k][i, cols] = np.frombuffer(raws[i], dtype="<f8", count=n, offset=offset)
+    keep = np.ones(len(raws), dtype=bool)
+    keep[malformed] = False
+    return stamps[keep], names, [a[keep] for a in out]
+
+
+def _first_well_formed(raws: list[bytes], layout_of, on_malformed):
+    """(index, layout) of the first well-formed message ((len(raws), None) when there is none); the malformed
+    ones before it go to `on_malformed`, or raise without it."""
+    for i, raw in enumerate(raws):
+        try:
+            return i, _layout(i, raw, layout_of)
+        except ValueError as err:
+            if on_malformed is None:
+                raise
+            on_malformed(i, str(err))
+    return len(raws), None
+
+
+def _rows_like(raws: list[bytes], first) -> tuple[np.ndarray, np.ndarray, dict[int, np.ndarray]]:
+    """(the rows laid out as `first`, their stamps [ns], {array index: (rows, n) values} of its non-empty
+    arrays), read as one block: a row is alike when it has the same length and every byte but the stamp and
+    the array payloads is the same."""
+    rows = np.flatnonzero([len(r) == first.length for r in raws])
+    if not len(rows):
+        return rows, np.zeros(0, dtype=np.int64), {}
+    block = np.frombuffer(b"".join(raws[i] for i in rows), dtype=np.uint8).reshape(len(rows), first.length)
+    structural = np.zeros(first.length, dtype=bool)
+    for a, b in first.structure():
+        structural[a:b] = True
+    alike = np.all(block[:, structural] == block[0, structural], axis=1)
+    rows, block = rows[alike], block[alike]
+    at = first.stamp_offset
+    sec = block[:, at:at + 4].copy().view("<i4")[:, 0].astype(np.int64)
+    nsec = block[:, at + 4:at + 8].copy().view("<u4")[:, 0].astype(np.int64)
+    values = {k: block[:, offset:offset + 8 * n].copy().view("<f8") for k, (offset, n) in enumerate(first.arrays)
+              if n}
+    return rows, sec * 1_000_000_000 + nsec, values
+
+
+def _other_layouts(raws, rows, skipped: int, layout_of, on_malformed, names: list[str]):
+    """([(row, its layout)] of the other well-formed rows, [the malformed rows]); the names a row adds are
+    appended to `names`."""
+    laid_out, malformed = [], []
+    for i in rows:
         try:
             lay = _layout(int(i) + skipped, raws[i], layout_of)
         except ValueError as err:
             if on_malformed is None:
                 raise
             on_malformed(int(i) + skipped, str(err))
-            keep[i] = False
+            malformed.append(i)
             continue
         for n in lay.names:
-            if n not in column:
-                column[n] = len(names)
+            if n not in names:
                 names.append(n)
-        slow.append((i, lay))
-    out = [np.full((len(raws), len(names)), np.nan) for _ in first.arrays]
-    for k, values in fast:
-        out[k][idx, :width] = values
-    for i, lay in slow:
-        stamps[i] = stamp_of(raws[i])
-        cols = [column[n] for n in lay.names]
-        for k, (offset, n) in enumerate(lay.arrays):
-            if n:
-                out[k][i, cols] = np.frombuffer(raws[i], dtype="<f8", count=n, offset=offset)
-    return stamps[keep], names, [a[keep] for a in out]
+        laid_out.append((i, lay))
+    return laid_out, malformed

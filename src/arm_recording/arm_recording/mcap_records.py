@@ -35,20 +35,71 @@ class RecordMessage(NamedTuple):
     data: bytes
 
 
+class ChunkSpan(NamedTuple):
+    """Yielded before a chunk's records when asked (`records(..., spans=True)`): its log-time range [ns]."""
+
+    start_time: int
+    end_time: int
+
+
 class MalformedMcap(McapError):
     pass
 
 
-def records(path: Path, end: int) -> Iterator[RecordMessage | Schema | Channel | Attachment | Metadata]:
+def records(path: Path, end: int, spans: bool = False, log_range: tuple[int, int] | None = None) -> Iterator:
     """The messages (in and out of chunks), schemas, channels, attachments and metadata of the first `end`
-    bytes of `path`, which must be whole records after the magic (`bag_reader.scan_mcap`'s readable part)."""
+    bytes of `path`, which must be whole records after the magic (`bag_reader.scan_mcap`'s readable part).
+
+    One top-level record is in memory at a time (a chunk and its decompressed records), so the memory is that
+    of the largest chunk, whatever the file's length. `spans`: a `ChunkSpan` before each chunk's records.
+    `log_range` (first, last) [ns]: a chunk whose messages all lie outside it is skipped undecompressed (the
+    messages of the chunks read are all yielded; the caller keeps the ones it wants).
+    """
     with open(path, "rb") as f:
-        data = f.read(end)
-    yield from _records(data, memoryview(data), len(MAGIC), len(data), top_level=True)
+        magic = f.read(len(MAGIC))
+        yield from _top_level(f, len(magic), end, spans, log_range, zlib.crc32(magic))
 
 
-def _records(data, view: memoryview, offset: int, end: int, top_level: bool) -> Iterator:
-    head, message_head = _RECORD_HEAD.unpack_from, _MESSAGE_HEAD.unpack_from
+def _top_level(f, offset: int, end: int, spans: bool, log_range, crc: int) -> Iterator:
+    """The records from `offset` to `end`, read one by one; `crc` is the data section's CRC so far."""
+    while offset < end:
+        head = f.read(_RECORD_HEAD.size)
+        if offset + _RECORD_HEAD.size > end or len(head) < _RECORD_HEAD.size:
+            raise MalformedMcap(f"a record header at offset {offset} runs past the end")
+        opcode, length = _RECORD_HEAD.unpack(head)
+        if offset + _RECORD_HEAD.size + length > end:
+            raise MalformedMcap(f"a record at offset {offset} runs past the end ({length} bytes)")
+        if opcode == _DATA_END:
+            body = f.read(length)
+            (expected,) = struct.unpack_from("<I", body, 0)
+            if expected != 0 and crc != expected:
+                raise MalformedMcap(f"the data section's CRC does not match (expected {expected})")
+        elif opcode == _FOOTER:
+            return
+        else:
+            body = f.read(length)
+            crc = zlib.crc32(body, zlib.crc32(head, crc))
+            yield from _one_record(opcode, body, offset, spans, log_range)
+        offset += _RECORD_HEAD.size + length
+
+
+def _one_record(opcode: int, body: bytes, offset: int, spans: bool, log_range) -> Iterator:
+    """The records of the top-level record at `offset`: a chunk's (unless outside `log_range`), or itself."""
+    if opcode == _CHUNK:
+        start, stop = struct.unpack_from("<QQ", body, 0)
+        if log_range is not None and (stop < log_range[0] or start > log_range[1]):
+            return
+        if spans:
+            yield ChunkSpan(start, stop)
+        chunk = _decompressed(body, memoryview(body), offset)
+        yield from _chunk_records(chunk, memoryview(chunk))
+    elif opcode == _MESSAGE or opcode in _READERS:
+        yield _record(opcode, body, memoryview(body), 0, len(body), offset)
+
+
+def _chunk_records(data: bytes, view: memoryview) -> Iterator:
+    """The records of a chunk's decompressed data."""
+    offset, end, head, message_head = 0, len(data), _RECORD_HEAD.unpack_from, _MESSAGE_HEAD.unpack_from
     while offset < end:
         if offset + _RECORD_HEAD.size > end:
             raise MalformedMcap(f"a record header at offset {offset} runs past the end")
@@ -57,33 +108,33 @@ def _records(data, view: memoryview, offset: int, end: int, top_level: bool) -> 
         stop = body + length
         if stop > end:
             raise MalformedMcap(f"a record at offset {offset} runs past the end ({length} bytes)")
-        if opcode == _MESSAGE:
+        if opcode == _MESSAGE:   # the common case, cut out here: a function call a message costs
             if length < _MESSAGE_HEAD.size:
                 raise MalformedMcap(f"a message at offset {offset} is {length} bytes long")
             yield RecordMessage(*message_head(data, body), bytes(view[body + _MESSAGE_HEAD.size:stop]))
         elif opcode in _READERS:
-            yield _READERS[opcode](ReadDataStream(BytesIO(view[body:stop])))
-        elif opcode == _CHUNK and top_level:
-            chunk = _decompressed(data, view, body, stop)
-            yield from _records(chunk, memoryview(chunk), 0, len(chunk), top_level=False)
-        elif opcode == _DATA_END and top_level:
-            (expected,) = struct.unpack_from("<I", data, body)
-            if expected != 0 and zlib.crc32(view[:offset]) != expected:
-                raise MalformedMcap(f"the data section's CRC does not match (expected {expected})")
-        elif opcode == _FOOTER and top_level:
-            return
+            yield _record(opcode, data, view, body, stop, offset)
         offset = stop
 
 
-def _decompressed(data, view: memoryview, body: int, stop: int) -> bytes:
-    """A chunk's records, its CRC checked where it has one."""
-    _, _, size, crc, name_length = _CHUNK_HEAD.unpack_from(data, body)
-    at = body + _CHUNK_HEAD.size
+def _record(opcode: int, data, view: memoryview, body: int, stop: int, offset: int):
+    """The message, schema, channel, attachment or metadata record at `offset`, whose body is data[body:stop]."""
+    if opcode == _MESSAGE:
+        if stop - body < _MESSAGE_HEAD.size:
+            raise MalformedMcap(f"a message at offset {offset} is {stop - body} bytes long")
+        return RecordMessage(*_MESSAGE_HEAD.unpack_from(data, body), bytes(view[body + _MESSAGE_HEAD.size:stop]))
+    return _READERS[opcode](ReadDataStream(BytesIO(view[body:stop])))
+
+
+def _decompressed(body: bytes, view: memoryview, offset: int) -> bytes:
+    """The records of the chunk at `offset` whose body is `body`, its CRC checked where it has one."""
+    _, _, size, crc, name_length = _CHUNK_HEAD.unpack_from(body, 0)
+    at = _CHUNK_HEAD.size
     compression = bytes(view[at:at + name_length]).decode()
-    (records_length,) = struct.unpack_from("<Q", data, at + name_length)
+    (records_length,) = struct.unpack_from("<Q", body, at + name_length)
     start = at + name_length + 8
-    if start + records_length > stop:
-        raise MalformedMcap(f"a chunk at offset {body - _RECORD_HEAD.size} holds more than its record")
+    if start + records_length > len(body):
+        raise MalformedMcap(f"a chunk at offset {offset} holds more than its record")
     compressed = view[start:start + records_length]
     if compression == "zstd":
         import zstandard

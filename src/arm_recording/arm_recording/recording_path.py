@@ -1,6 +1,7 @@
-"""What a user names as a recording: a bag directory (its metadata.yaml lists the files) or a bare .mcap file.
+"""What a user names as a recording: a bag directory (its metadata.yaml lists the files), a bare .mcap file, or
+a sqlite3 bag (a .db3, or a directory of them).
 
-`recording_files` resolves it and checks that each file is MCAP at all, so that every command can refuse a
+`recording_files` resolves it and checks that each MCAP file is MCAP at all, so that every command can refuse a
 wrong path in one line (RecordingUnreadable, exit 2) before it reads anything.
 """
 from __future__ import annotations
@@ -13,9 +14,12 @@ MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
 def recording_files(path: Path) -> list[Path]:
-    """The .mcap files of a recording, in order; RecordingUnreadable when there is no MCAP recording there."""
-    from arm_recording.bag_reader import bag_files
+    """The .mcap (or .db3) files of a recording, in order; RecordingUnreadable when there is no MCAP recording there."""
+    from arm_recording.bag_stream import bag_files
+    from arm_recording.sqlite_bag import is_sqlite_bag
     path = Path(path)
+    if is_sqlite_bag(path):   # rosbags checks it as it opens it
+        return [path] if path.is_file() else sorted(path.glob("*.db3"))
     if path.is_dir():
         try:
             files, _ = bag_files(path)

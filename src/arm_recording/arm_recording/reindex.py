@@ -6,6 +6,9 @@ chunk) into a new, complete file, and a metadata record `arm_reindex` says what 
 the recording was truncated. The original bytes are never changed:
 - a bag directory (its `.mcap` is the one metadata.yaml lists, so a copied or renamed bag works): the new file
   is `<dir>_0.mcap` with a fresh metadata.yaml, and the original is kept beside it as `<file>.truncated`;
+- a bag directory of several files (a split recording): each incomplete file (a kill leaves only the last one
+  so) is rewritten under its own name, the original kept beside it as `<file>.truncated`, and metadata.yaml is
+  written again from what every file holds (`arm_recording.bag_summary`);
 - a bare `.mcap` file: the new bag is the directory `<stem>_reindexed/` beside it.
 """
 from __future__ import annotations
@@ -16,7 +19,11 @@ from pathlib import Path
 from mcap.records import Channel, Metadata, Schema
 
 from arm_common.errors import EXIT_RECORDING, ArmError, RecordingUnreadable
-from arm_recording.bag_reader import _records
+from arm_recording import metadata_yaml
+from arm_recording.bag_stream import bag_information
+from arm_recording.bag_summary import Span, summarize
+from arm_recording.qos_profiles import parse_offered_qos
+from arm_recording.readable_part import readable_records
 from arm_recording.mcap_records import RecordMessage
 from arm_recording.recording_path import recording_files
 from arm_recording.bag_writer import RESERVE_NAME, BagWriter
@@ -27,9 +34,12 @@ def reindex(path: Path) -> tuple[str, Path | None]:
     """Make a truncated recording complete: (the truncation reason, the complete bag), or ('', None) when it
     was complete already. RecordingUnreadable when there is no recording at `path`."""
     path = Path(path)
-    mcap = recording_files(path)[0]
+    files = recording_files(path)
+    if path.is_dir() and len(files) > 1:
+        return _reindex_split(path, files)
+    mcap = files[0]
     bag_dir = path if path.is_dir() else None
-    records, scan, late_error = _records(mcap)
+    records, scan, late_error = readable_records(mcap)
     if scan.complete:
         records.close()
         return "", None
@@ -45,20 +55,66 @@ def reindex(path: Path) -> tuple[str, Path | None]:
         shutil.rmtree(staging, ignore_errors=True)
         raise ArmError(f"cannot reindex {path}: {err.strerror or err}; the recording is unchanged and readable "
                        f"as it is; free space, then run `arm reindex {path}`", EXIT_RECORDING) from None
-    if bag_dir is None:
-        target = mcap.parent / name
-        if target.exists():
+    try:
+        return reason, _put_in_place(staging / name, mcap, bag_dir)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def _reindex_split(bag_dir: Path, files: list[Path]) -> tuple[str, Path | None]:
+    """A split bag: its incomplete files rewritten in place (module docstring), then its metadata.yaml."""
+    reasons = []
+    for mcap in files:
+        records, scan, late_error = readable_records(mcap)
+        if scan.complete:
+            records.close()
+            continue
+        (bag_dir / RESERVE_NAME).unlink(missing_ok=True)
+        staging = bag_dir / f".{mcap.stem}.reindex"
+        shutil.rmtree(staging, ignore_errors=True)
+        try:
+            reasons.append(f"{mcap.name}: " + _rewrite(records, scan, late_error, staging / mcap.stem,
+                                                       mcap.name + ".truncated"))
+            mcap.rename(mcap.with_name(mcap.name + ".truncated"))
+            (staging / mcap.stem / f"{mcap.stem}_0.mcap").rename(mcap)
+        except OSError as err:
+            raise ArmError(f"cannot reindex {mcap}: {err.strerror or err}; free space, then run "
+                           f"`arm reindex {bag_dir}`", EXIT_RECORDING) from None
+        finally:
             shutil.rmtree(staging, ignore_errors=True)
+    if not reasons:
+        return "", None
+    metadata_yaml.write_file(bag_dir / "metadata.yaml", described(bag_dir))
+    return "; ".join(reasons), bag_dir
+
+
+def described(bag_dir: Path) -> dict:
+    """The ``rosbag2_bagfile_information`` of a bag directory from what its files hold (its custom_data kept)."""
+    summary = summarize(bag_dir)
+    old = bag_information(bag_dir / "metadata.yaml") or {}
+    topics = [(metadata_yaml.topic_metadata(name, t.type, parse_offered_qos(t.offered_qos_profiles),
+                                            summary.hashes.get(name, "")), summary.spans.get(name, Span()).count)
+              for name, t in summary.topics.items()]
+    files = [(f.path.name, f.span.first_ns, f.span.last_ns, f.span.count) for f in summary.files]
+    return metadata_yaml.bagfile_information(files, topics, summary.whole.first_ns, summary.whole.last_ns,
+                                             old.get("custom_data") or {}, old.get("ros_distro") or
+                                             metadata_yaml.ROS_DISTRO)
+
+
+def _put_in_place(new_bag: Path, mcap: Path, bag_dir: Path | None) -> Path:
+    """Move the new bag where it belongs and return it: into the bag directory (the original renamed
+    `<file>.truncated` beside it), or beside the bare file as a directory of its own."""
+    if bag_dir is None:
+        target = mcap.parent / new_bag.name
+        if target.exists():
             raise RecordingUnreadable(f"{target} exists already: move it away to reindex {mcap} again")
-        shutil.move(str(staging / name), str(target))
-    else:
-        mcap.rename(mcap.with_name(mcap.name + ".truncated"))
-        new = staging / name / f"{name}_0.mcap"
-        new.rename(bag_dir / new.name)
-        shutil.move(str(staging / name / "metadata.yaml"), str(bag_dir / "metadata.yaml"))
-        target = bag_dir
-    shutil.rmtree(staging, ignore_errors=True)
-    return reason, target
+        shutil.move(str(new_bag), str(target))
+        return target
+    mcap.rename(mcap.with_name(mcap.name + ".truncated"))
+    new = new_bag / f"{new_bag.name}_0.mcap"
+    new.rename(bag_dir / new.name)
+    shutil.move(str(new_bag / "metadata.yaml"), str(bag_dir / "metadata.yaml"))
+    return bag_dir
 
 
 def _rewrite(records, scan, late_error, out_dir: Path, original_name: str) -> str:

@@ -8,12 +8,12 @@ from __future__ import annotations
 import numpy as np
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
-from visualization_msgs.msg import MarkerArray   # published as the CDR bytes arm_sim.markers writes
+from visualization_msgs.msg import MarkerArray   # published as the CDR bytes arm_sim.marker_cdr writes
 
 from arm_common import cdr, messages
 from arm_common.node_runtime import RUN_QOS
-from arm_sim.display import FramePairing, display_every
-from arm_sim.markers import arm_markers, ghost_markers
+from arm_sim.display_frames import FramePairing, display_every
+from arm_sim.marker_cdr import arm_markers, ghost_markers
 
 
 class DisplayPublisher:

@@ -1,11 +1,13 @@
 """The sim node's parameter schemas (defaults, units, bounds): the single source for the node, docs, launcher."""
-from arm_common.parameters import MIN_TS, Param
+import json
+
+from arm_common.parameters import Param, ParameterError, control_period
 
 # What every simulated system shares; `sim_schema(system)` adds the system parameter and the plant's own.
 SIM_COMMON_PARAMETERS = (
     Param("command", "str", "policy", "command mode: zoh = a current per step; policy = the per-step law",
           choices=("zoh", "policy")),
-    Param("Ts", "float", 1e-3, "control period", "s", min=MIN_TS, max=0.1),
+    control_period(),
     Param("clock", "str", "lockstep", "lockstep: each step waits for its command (deterministic); realtime: "
           "the sim ticks on the wall clock every Ts and a command that misses its tick is not applied",
           choices=("lockstep", "realtime")),
@@ -23,8 +25,10 @@ SIM_COMMON_PARAMETERS = (
     Param("duration", "float", 20.0, "simulated time of the run", "s", min=1e-6, max=1e5),
     Param("divergence_limit", "float", 1e4, "largest |state| before the run is declared diverged",
           "rad, rad/s", min=1.0, max=1e12),
-    Param("wait_for_nodes", "str", "", "comma-separated node names that must announce themselves ready on "
-          "/arm/ready before step 0"),
+    Param("wait_for_nodes", "str", "auto", "comma-separated node names that must announce themselves ready on "
+          "/arm/ready before step 0; auto (nodes started by hand): every node that announces itself, once they "
+          "close the loop (each topic one of them reads has a writer among them) and a recorder is among them; "
+          "'': none"),
     Param("start_timeout_s", "float", 60.0, "longest wait for those nodes", "s", min=0.1, max=3600.0),
     Param("start_settle_s", "float", 0.0, "once they are ready, and every writer and reader of theirs and of the "
           "sim has matched what they declare (both sides of DDS matching), wait this long more before step 0",
@@ -40,6 +44,9 @@ SIM_COMMON_PARAMETERS = (
     Param("run_settings", "str", "{}", "the scenario's settings as JSON (for the analysis)"),
     Param("window", "float_array", [0.0, float("inf")], "the analysis window in simulated time ([0, inf]: the "
           "whole run)", "s", min=0.0, length=2, allow_inf=True),
+    Param("urdf", "str", "", "simulate the arm of this URDF (a file, package://PACKAGE/PATH, or a built-in arm: "
+          "docs/urdf.md) in place of the system's own model ('': the system's own); the urdf system always "
+          "needs one"),
     Param("display_hz", "float", 30.0, "rate of the 3D view (/arm/markers, /arm/tracking_error, "
           "/arm/applied_current) in simulated time: a frame every round(1/(display_hz·Ts)) steps; 0: none", "Hz",
           min=0.0, max=1e4),
@@ -56,3 +63,13 @@ def sim_schema(system_name: str) -> tuple:
     """The sim's full schema for a system: the common parameters and the plant's own (ValueError: unknown)."""
     from arm_common import system
     return (system_parameter(),) + SIM_COMMON_PARAMETERS + system.get(system_name).load("sim_parameters")
+
+
+def check_run_settings(c: dict) -> None:
+    """ParameterError unless `run_settings` is a JSON object (the scenario's settings, for the recording)."""
+    try:
+        settings = json.loads(c["run_settings"])
+    except ValueError:
+        settings = None
+    if not isinstance(settings, dict):
+        raise ParameterError("run_settings", c["run_settings"], "a JSON object (the scenario's settings)")

@@ -9,7 +9,7 @@ and e^A = I + Aφ1 follow without a series of their own. Each doubling then uses
 
 (the three commute: they are functions of A). On flex2's 8×8 closed loop this costs 20 µs against 149 µs for
 scipy's expm of the 24×24 block matrix that holds the same φ1 and φ2, and agrees with it to the rounding of
-the squarings (tests/core/test_phi.py).
+the squarings (its tests: src/arm_sim/test/test_phi.py).
 """
 import math
 

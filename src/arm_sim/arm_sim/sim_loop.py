@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from arm_common import commands, messages
+from arm_common import messages, motor_command
 from arm_common.cdr import JointStateData
 from arm_common.errors import EXIT_DIVERGED
 from arm_common.motor_law import MotorLaw
@@ -60,7 +60,7 @@ class SimLoop:
     def read(self, msg: JointStateData) -> MotorLaw | None:
         """The command's law, or None (counted) when an entry is missing (logged) or it is not finite."""
         try:
-            law = commands.read_law(msg, self.policy, self.plant.joint_names, self.plant.motor_names)
+            law = motor_command.read_law(msg, self.policy, self.plant.joint_names, self.plant.motor_names)
         except (KeyError, IndexError) as err:
             self.counts["stale"] += 1
             self.log_error(f"malformed command ignored: missing {err}")

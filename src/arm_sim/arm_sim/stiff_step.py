@@ -46,7 +46,7 @@ class ExponentialStepper:
     `refresh_tolerance` is the largest state drift (∞-norm) from the Jacobian's operating point before it is
     recomputed; 0 recomputes every step. `kernel`, where the plant has one, runs an unlimited law's whole step
     compiled, φ's refreshes included: `kernel(z, τs, h, φ1, φ2, operating point, tolerance, current, gain,
-    reference, rate, B K, B K ṙ) -> (φ1, φ2, refreshes)` as `arm_sim.flex2.kernel.step` (the plant's constants
+    reference, rate, B K, B K ṙ) -> (φ1, φ2, refreshes)` as `arm_flex2.kernel.step` (the plant's constants
     and the Jacobian's difference step bound); limited laws always run here.
     """
 

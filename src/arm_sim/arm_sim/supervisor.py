@@ -2,7 +2,9 @@
 
 Start: step 0 waits until every node of `wait_for` has announced itself (arm_common.readiness), every writer
 and reader of those nodes and of the sim has matched what they declare, the command topic has a publisher and
-/joint_states a subscriber, and then `settle_s` more. If that never holds within `start_timeout_s`, the run
+/joint_states a subscriber, and then `settle_s` more. Nodes started by hand (`wait_for` is AUTO) name no run:
+step 0 then waits for every node that has announced itself, until they close the loop (each topic one of them
+reads has a writer among them, `arm_common.readiness.open_inputs`) and a recorder is among them. If that never holds within `start_timeout_s`, the run
 ends. Once running, a step without a command is re-sent after `retransmit_s`,
 again after 2·`retransmit_s`, 3·... (downstream nodes answer a re-sent state from their cache), and the run
 ends after `answer_timeout_s`. In real time neither applies once the wall clock ticks: the run ends a moment
@@ -14,12 +16,14 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 
 from arm_common.errors import EXIT_NODE_FAILED
-from arm_common.readiness import Announcement, unmatched_endpoints
+from arm_common.readiness import Announcement, open_inputs, unmatched_endpoints
 
 START, RETRANSMIT, NEVER_READY, NO_ANSWER, CLOSE = "start", "retransmit", "never_ready", "no_answer", "close"
 EXIT_NO_ANSWER = EXIT_NODE_FAILED   # the run ends for a node that does not answer
 PROGRESS_EVERY_S = 5.0   # the default: a line every few seconds under `ros2 launch` or `ros2 run`
 END_OF_RUN = "end of run: exit"   # the line the sim prints when it ends the run (the launcher reads it)
+AUTO = "auto"          # wait_for_nodes of a sim started by hand: whoever announces, once they close the loop
+RECORDER = "recorder"  # the node an AUTO start waits for besides the loop: a run is recorded from step 0
 
 
 class Supervisor:
@@ -43,7 +47,7 @@ class Supervisor:
     @classmethod
     def from_config(cls, c: dict, now: float, command_topic: str) -> "Supervisor":
         """From the sim's parameters (arm_sim.parameters)."""
-        return cls([n for n in c["wait_for_nodes"].split(",") if n], c["start_settle_s"], c["start_timeout_s"],
+        return cls([n.strip() for n in c["wait_for_nodes"].split(",") if n.strip()], c["start_settle_s"], c["start_timeout_s"],
                    c["retransmit_s"], c["answer_timeout_s"], now, command_topic,
                    c.get("progress_every_s", PROGRESS_EVERY_S))
 
@@ -57,11 +61,27 @@ class Supervisor:
         state matched (nothing awaited: ready at once)."""
         if not self.wait_for:
             return True
-        if not all(n in self.announced for n in self.wait_for) or command_publishers < 1 or state_subscribers < 1:
-            return False
         name, announcement = own
-        self.endpoints_waiting = unmatched_endpoints({**self.announced, name: announcement}, [*self.wait_for, name])
+        awaited = [n for n in self.awaited if n != name]   # the sim hears its own announcement too
+        if not all(n in self.announced for n in awaited) or command_publishers < 1 or state_subscribers < 1:
+            return False
+        announced = {**self.announced, name: announcement}
+        self.endpoints_waiting = unmatched_endpoints(announced, [*awaited, name])
+        if self.auto:
+            self.endpoints_waiting.update(open_inputs(announced, observers=(RECORDER,)))
         return not self.endpoints_waiting
+
+    @property
+    def auto(self) -> bool:
+        """Started by hand: the run is whoever announces (AUTO)."""
+        return self.wait_for == (AUTO,)
+
+    @property
+    def awaited(self) -> tuple[str, ...]:
+        """The nodes step 0 waits for: those named, or (AUTO) a recorder and every node announced so far."""
+        if not self.auto:
+            return self.wait_for
+        return (RECORDER, *sorted(n for n in self.announced if n != RECORDER))
 
     def poll(self, now: float, ready: Callable[[], bool]) -> str | None:
         """What to do now: START (publish step 0), RETRANSMIT (the current state again), NEVER_READY,
@@ -115,9 +135,9 @@ class Supervisor:
         """The run's end (exit code, message) for NEVER_READY, NO_ANSWER or CLOSE, stuck at simulated time `t`;
         `graph_nodes`: the node names in the ROS graph now (who left it)."""
         if action == NEVER_READY:
-            return never_ready(self.wait_for, set(self.announced), graph_nodes, self.endpoints_waiting)
+            return never_ready(self.awaited, set(self.announced), graph_nodes, self.endpoints_waiting)
         if action == NO_ANSWER:
-            return no_answer(self.command_topic, t, self.answer_timeout_s, self.wait_for, graph_nodes)
+            return no_answer(self.command_topic, t, self.answer_timeout_s, self.awaited, graph_nodes)
         return 0, "run complete (realtime)"
 
 

@@ -11,9 +11,15 @@ current_driver:
     joints: link1,link2,motor1,motor2
     k_b: 0.8
     mode: ideal
+    motor_L_a: []
+    motor_R_a: []
+    motor_current_limit: []
+    motor_joints: ''
+    motor_k_b: []
     motors: motor1,motor2
     on_reject: hold
     pwm_hz: 20000.0
+    reductions: []
     reject_above: 1000000000.0
     slew_rate: .inf
     use_feedforward: true

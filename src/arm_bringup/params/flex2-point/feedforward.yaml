@@ -12,4 +12,5 @@ feedforward:
     k_t: 0.8
     m1: 1.0
     m2: 1.0
+    system: flex2
     variant: published

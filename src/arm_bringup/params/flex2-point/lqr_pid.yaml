@@ -40,4 +40,5 @@ lqr_pid:
     - 0.001
     m1: 1.0
     m2: 1.0
+    system: flex2
     variant: published

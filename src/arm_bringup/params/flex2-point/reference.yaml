@@ -5,3 +5,4 @@ reference:
     set_point:
     - 1.0471975511965976
     - 1.5707963267948966
+    system: flex2

@@ -25,7 +25,7 @@ sim:
     realtime_thread: true
     retransmit_s: 0.5
     run_settings: '{"L2": 0.8, "Ts": 0.001, "command": "policy", "compose": false,
-      "controller": "pd_ff", "current_limit": Infinity, "duration": 20.0, "feedforward":
+      "controller": "pd_ff", "current_limit": "inf", "duration": 20.0, "feedforward":
       "published", "gains": "published", "m2": 1.0, "reference": "point", "substeps":
       10, "variant": "published"}'
     scenario: flex2-point
@@ -33,6 +33,7 @@ sim:
     start_timeout_s: 60.0
     substeps: 10
     system: flex2
+    urdf: ''
     variant: published
     wait_for_nodes: reference,lqr_pid,feedforward,current_driver,recorder
     window:

@@ -1,0 +1,122 @@
+"""flex2's report of a long recording, stretch by stretch: the memory of one stretch, whatever the run's length.
+
+The recording is read as `CHUNK_S` stretches of simulated time (arm_analysis.recording_chunks); each is read as
+flex2 reads a whole run (arm_flex2.analysis.from_recording) and gathered into the window's extremes, the
+whole-run peaks and RMS and the currents (arm_analysis.streaming_stats), and into the rows a plot keeps (min and
+max of every curve in `PLOT_BINS` runs a stretch). A run of one stretch (the 20 s runs) is analysed whole, as
+before, to the last digit. Runs with the drive's or the real-time loop's own series (mode=electrical|switching,
+clock=realtime) are analysed whole too: their comparisons need the twin of the whole run.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from arm_analysis.recording_chunks import chunks, first_stretch
+from arm_analysis.streaming_stats import PeakRms, WindowExtremes, decimation_rows
+from arm_flex2.analysis import (ERROR_NAMES, POSITION_COLUMNS, Flex2Recording, analyse, analysis_window, compare,
+                                from_recording, report_of_run)
+from arm_flex2.parameters import plant_k_t
+from arm_analysis.recording import NotAnalysable
+
+CHUNK_S = 30.0     # [s] of simulated time a stretch: a 20 s run is one (arm_analysis.system_report.CHUNK_S)
+PLOT_BINS = 50     # min/max runs a stretch for the plots: 6 000 over an hour, more than a figure's pixels
+
+
+class Gathered:
+    """What the stretches add up to: the statistics, and the rows of each stretch the plots keep."""
+
+    def __init__(self, window: tuple[float, float]):
+        self.window = WindowExtremes(window)
+        self.errors, self.torque = PeakRms(), PeakRms()
+        self.rows: list[Flex2Recording] = []
+        self.samples = self.duplicates = 0
+        self.t_end = np.nan
+
+    def add(self, part: Flex2Recording) -> None:
+        e = part.errors
+        self.window.add(part.t, e)
+        self.errors.add(e)
+        self.torque.add(part.motor_torque)
+        self.samples += len(part.t)
+        self.duplicates += part.duplicates
+        self.t_end = float(part.t[-1])
+        keep = decimation_rows(np.column_stack([e, part.x[:, 0::2], part.motor_torque]), PLOT_BINS)
+        self.rows.append(Flex2Recording(part.t[keep], part.x[keep], part.x_ref[keep], part.motor_torque[keep],
+                                        {}, [], None, False, "", 0, part.path))
+
+
+def analyse_long(path, window=None, published_of=lambda run_info: None):
+    """(report, the Flex2Recording the plots draw) of the recording at `path`: whole when it is one stretch or
+    has the drive's or the loop's series, else stretch by stretch (module docstring). `published_of(run_info)`:
+    the published values the run compares with (None: none)."""
+    part, long = first_stretch(path, CHUNK_S)
+    first = from_recording(part)
+    del part        # its messages: the pass below reads them again
+    if not long or first.drive is not None or first.loop is not None:
+        whole = from_recording(_whole(path)) if long else first
+        return analyse(whole, window, published_of(whole.run_info)), whole
+    t_first = float(first.t[0])
+    chosen = tuple(window) if window is not None else tuple(first.run_info.get("window", (t_first, np.inf)))
+    gathered, last = _gather(path, (float(chosen[0]), float(chosen[1])))
+    final, note = analysis_window(spanning(last, t_first, gathered.t_end), window)
+    if note:   # the run ends before the window: its last quarter, in a second pass
+        gathered, last = _gather(path, final)
+    return _report(gathered, last, final, note, published_of(last.run_info)), _plotted(gathered, last)
+
+
+def _whole(path):
+    from arm_analysis.recording import load
+    return load(path)
+
+
+def _gather(path, window) -> tuple[Gathered, Flex2Recording]:
+    """One pass: every stretch gathered; the last one read (its statuses are the run's)."""
+    gathered, last = Gathered(window), None
+    for part in chunks(path, CHUNK_S):
+        if not part.has("/joint_states"):
+            continue
+        last = from_recording(part)
+        if len(last.t):
+            gathered.add(last)
+    if last is None:
+        raise NotAnalysable(f"{path}: no /joint_states in the recording")
+    return gathered, last
+
+
+def spanning(last: Flex2Recording, t_first: float, t_end: float) -> Flex2Recording:
+    """Two rows at the run's first and last times [s] with the last stretch's description: what
+    `analysis_window` reads (the run's own window, its start and its end)."""
+    two = lambda a: np.repeat(a[-1:], 2, axis=0)   # noqa: E731
+    return Flex2Recording(np.array([t_first, t_end]), two(last.x), two(last.x_ref), two(last.motor_torque),
+                          last.run_info, last.diagnostics, last.design, last.truncated, last.truncation_reason, 0,
+                          last.path)
+
+
+def _report(g: Gathered, last: Flex2Recording, window, note: str, published: dict | None) -> dict:
+    if g.window.signed is None:
+        raise NotAnalysable(f"{last.path}: no samples in the window [{window[0]}, {window[1]}] s")
+    errors = {name: {"max_abs": float(abs(g.window.signed[k])), "signed": float(g.window.signed[k])}
+              for k, name in enumerate(ERROR_NAMES)}
+    settings = last.run_info.get("settings", {})
+    k_t = plant_k_t(settings)
+    currents = {"peak_abs_A": [float(v) for v in g.torque.peak / k_t],
+                "steady_A": [float(v) for v in g.torque.last / k_t],
+                "note": "motor current at the start of each step; in policy mode the drive's current varies within "
+                        "the step"}
+    rms = g.errors.rms()
+    whole = {"peak_abs": {ERROR_NAMES[c]: float(g.errors.peak[c]) for c in POSITION_COLUMNS},
+             "rms": {ERROR_NAMES[c]: float(rms[c]) for c in POSITION_COLUMNS}}
+    last.duplicates = g.duplicates
+    report = report_of_run(last, window, note, errors, currents, whole, g.samples)
+    if published and not note:
+        report["published"] = compare(errors, published)
+    return report
+
+
+def _plotted(g: Gathered, last: Flex2Recording) -> Flex2Recording:
+    """The rows the plots keep, of every stretch, as one recording."""
+    rows = g.rows
+    return Flex2Recording(np.concatenate([r.t for r in rows]), np.concatenate([r.x for r in rows]),
+                          np.concatenate([r.x_ref for r in rows]), np.concatenate([r.motor_torque for r in rows]),
+                          last.run_info, last.diagnostics, last.design, last.truncated, last.truncation_reason,
+                          g.duplicates, last.path)

@@ -1,0 +1,59 @@
+"""flex2's report of a long recording read stretch by stretch (arm_flex2.streamed) against its report of the same
+recording loaded whole (arm_flex2.analysis.analyse, the oracle): the window's errors, the peaks and the currents
+to the last digit, the RMS within the rounding of its sums; the plots' rows a subset of the run's; a recording of
+one stretch analysed whole, unchanged."""
+import numpy as np
+import pytest
+
+pytest.importorskip("mcap")
+
+from arm_analysis import load  # noqa: E402
+from arm_analysis.recording_chunks import chunks  # noqa: E402
+from arm_analysis.report_writer import dumps  # noqa: E402
+from arm_flex2 import streamed  # noqa: E402
+from arm_flex2.analysis import analyse, from_recording  # noqa: E402
+from known_bags import write_bag, write_long_flex2_bag  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def long_bag(tmp_path_factory):
+    return write_long_flex2_bag(tmp_path_factory.mktemp("long") / "run")[0]
+
+
+@pytest.mark.parametrize("window", [None, (15.0, 130.0), (100.0, 149.0), (0.0, 200.0)])
+def test_a_long_runs_report_is_the_whole_runs(long_bag, window):
+    whole = analyse(from_recording(load(long_bag)), window)
+    report, plotted = streamed.analyse_long(long_bag, window)
+    assert len(list(chunks(long_bag, streamed.CHUNK_S))) == 6      # 0-30, ..., 120-150, and the step at 150 s
+    assert report["errors"] == whole["errors"] and report["window"] == whole["window"]
+    assert report["currents"] == whole["currents"]
+    assert report["whole_run"]["peak_abs"] == whole["whole_run"]["peak_abs"]
+    for name, rms in whole["whole_run"]["rms"].items():
+        assert report["whole_run"]["rms"][name] == pytest.approx(rms, rel=1e-13)
+    same = {k: v for k, v in whole.items() if k not in ("errors", "currents", "whole_run")}
+    assert dumps({k: report[k] for k in same}) == dumps(same)   # samples, steps, counts, the description (NaN too)
+    assert report["samples"] == 751 and report["counts"]["duplicate_states"] == 1
+
+
+def test_the_plots_draw_a_subset_of_the_runs_rows_with_every_extreme(long_bag):
+    rec = from_recording(load(long_bag))
+    _, plotted = streamed.analyse_long(long_bag)
+    rows = np.searchsorted(rec.t, plotted.t)
+    assert np.array_equal(rec.t[rows], plotted.t) and np.array_equal(rec.x[rows], plotted.x)
+    assert np.array_equal(rec.x_ref[rows], plotted.x_ref) and np.all(np.diff(plotted.t) > 0)
+    for c in range(8):                                  # the whole run's extremes are drawn
+        assert rec.errors[:, c].max() in plotted.errors[:, c] and rec.errors[:, c].min() in plotted.errors[:, c]
+
+
+def test_a_run_that_ends_before_its_window_is_analysed_over_its_last_quarter(long_bag):
+    whole = analyse(from_recording(load(long_bag)), (500.0, 600.0))
+    report, _ = streamed.analyse_long(long_bag, (500.0, 600.0))
+    assert report["window"] == whole["window"] == [112.5, 150.0] and report["window_note"] == whole["window_note"]
+    assert report["errors"] == whole["errors"]
+
+
+def test_a_recording_of_one_stretch_is_analysed_whole(tmp_path):
+    path = write_bag(tmp_path / "run")
+    whole = analyse(from_recording(load(path)))
+    report, plotted = streamed.analyse_long(path)
+    assert dumps(report) == dumps(whole) and len(plotted.t) == whole["samples"]
