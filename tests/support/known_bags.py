@@ -359,15 +359,25 @@ LONG_RUN_INFO = {"scenario": "flex2-point", "system": "flex2", "window": [15.0, 
                               "Ts": 0.2, "duration": 150.0}}
 
 
-def write_long_flex2_bag(bag_dir, n=751, ts_ns=200_000_000, seed=3):
+def write_long_flex2_bag(bag_dir, n=751, ts_ns=200_000_000, seed=3, drive=False, loop=False):
     """n steps ts_ns apart (150 s at 0.2 s), random states and references; step 400 (80 s) re-sent with other
-    values 2 s of simulated time later, as a late copy; returns (bag_dir, x (n, 8), x_ref (n, 8), effort)."""
+    values 2 s of simulated time later, as a late copy; with `drive`, random /arm/drive series (the driver's
+    answer to every state, the final one's too) in mode=electrical with a 60 A limit; with `loop`, random
+    /arm/loop_timing series (latencies in [0, 2 ms], some lost); returns (bag_dir, x (n, 8), x_ref (n, 8),
+    effort)."""
+    from arm_motor_drive.electrical import PERIOD_QUANTITIES
     rng = np.random.default_rng(seed)
     x, x_ref, effort = rng.normal(size=(n, 8)), rng.normal(size=(n, 8)), rng.normal(size=(n, 2)) * 100
+    drive_names = [f"{q}/{m}" for q in PERIOD_QUANTITIES for m in MOTORS]
+    series = {"/arm/drive": (drive_names, rng.normal(size=(n, len(drive_names))) * 50) if drive else None,
+              "/arm/loop_timing": (("latency_s", "tick_late_s", "period_s", "held"),
+                                   _loop_values(rng, n)) if loop else None}
+    info = LONG_RUN_INFO if not drive else {**LONG_RUN_INFO, "settings": {**LONG_RUN_INFO["settings"],
+                                                                        "mode": "electrical", "current_limit": 60.0}}
     writer = BagWriter(bag_dir, storage_chunk_size=4096)
-    for topic in ("/joint_states", "/arm/reference", "/clock", "/diagnostics"):
-        writer.add_topic(topic, TOPICS[topic], qos_profiles_yaml())
-    writer.add_metadata("arm_run", {key: json.dumps(value) for key, value in LONG_RUN_INFO.items()})
+    for topic in ("/joint_states", "/arm/reference", "/clock", "/diagnostics", *(t for t in series if series[t])):
+        writer.add_topic(topic, TOPICS.get(topic, "sensor_msgs/msg/JointState"), qos_profiles_yaml())
+    writer.add_metadata("arm_run", {key: json.dumps(value) for key, value in info.items()})
     log = 10**9
     for k in range(n):
         t_ns, log = k * ts_ns, log + 1000
@@ -375,12 +385,24 @@ def write_long_flex2_bag(bag_dir, n=751, ts_ns=200_000_000, seed=3):
         writer.write("/joint_states", encode_joint_state(t_ns, JOINTS, x[k, 0::2], x[k, 1::2],
                                                          [0.0, 0.0, *effort[k]]), log, log)
         writer.write("/arm/reference", encode_trajectory(t_ns, JOINTS, x_ref[k, 0::2], x_ref[k, 1::2]), log, log)
+        for topic, named in series.items():
+            if named:
+                writer.write(topic, encode_joint_state(t_ns, named[0], effort=named[1][k]), log, log)
         if k == 410:
             writer.write("/joint_states", encode_joint_state(400 * ts_ns, JOINTS, -x[400, 0::2], x[400, 1::2],
                                                              [0.0, 0.0, *effort[400]]), log, log)
     writer.write("/diagnostics", _diagnostics(log, "sim", "run complete", {"steps": str(n - 1)}), log, log)
     writer.close()
     return bag_dir, x, x_ref, effort
+
+
+def _loop_values(rng, n):
+    """latency_s (NaN: lost), tick_late_s, period_s (NaN at the first step), held, for n steps."""
+    latency = rng.uniform(0, 2e-3, n)
+    latency[rng.random(n) < 0.05] = np.nan
+    period = 0.2 + rng.normal(0, 1e-4, n)
+    period[0] = np.nan
+    return np.column_stack([latency, rng.uniform(0, 5e-4, n), period, np.isnan(latency).astype(float)])
 
 
 # -- hand-made MCAP files, record by record ---------------------------------------------------------------------

@@ -32,24 +32,61 @@ def drive_trace(drive: Series, t_end_ns: int) -> DriveTrace | None:
 
 def drive_report(trace: DriveTrace, Ts: float, current_limit: float) -> dict:
     """Per motor: current tracking error, time at the supply's and the current limit, power and energy."""
-    v = trace.values
-    error = v["i_mean"] - v["i_ref"]
-    power = v["energy_j"] / Ts                       # mean electrical power of each step
-    at_limit = np.abs(v["i_ref"]) >= current_limit if np.isfinite(current_limit) else np.zeros_like(error, bool)
-    per_motor = lambda a: [float(x) for x in a]      # noqa: E731
-    return {
-        "motors": trace.motors,
-        "tracking_error_rms_A": per_motor(np.sqrt(np.mean(error ** 2, axis=0))),
-        "tracking_error_max_A": per_motor(np.max(np.abs(error), axis=0)),
-        "voltage_saturated_s": per_motor(np.sum(v["v_saturated_s"], axis=0)),
-        "current_limited_s": per_motor(np.sum(at_limit, axis=0) * Ts),
-        "peak_voltage_V": per_motor(np.max(np.abs(v["v_mean"]), axis=0)),
-        "peak_power_W": per_motor(np.max(power, axis=0)),
-        "energy_drawn_J": per_motor(np.sum(np.clip(v["energy_j"], 0, None), axis=0)),
-        "energy_regenerated_J": per_motor(-np.sum(np.clip(v["energy_j"], None, 0), axis=0)),
-        "copper_loss_J": per_motor(np.sum(v["copper_j"], axis=0)),
-        "steps": int(len(trace.t)),
-    }
+    totals = DriveTotals(Ts, current_limit)
+    totals.add(trace)
+    return totals.report()
+
+
+class DriveTotals:
+    """drive_report's figures gathered trace by trace (the stretches of a long run), in a few numbers per motor:
+    sums and extremes. With one trace they are numpy's over it, to the last digit; over several, a sum of
+    partial sums, equal to the whole run's within the rounding of a sum."""
+
+    SUMS = ("error_sq", "v_saturated_s", "at_limit", "drawn", "regenerated", "copper")
+    PEAKS = ("error_max", "voltage", "power")
+
+    def __init__(self, Ts: float, current_limit: float):
+        self.Ts, self.current_limit = Ts, current_limit
+        self.motors: list[str] = []
+        self.steps = 0
+        self.sums: dict = {}
+        self.peaks: dict = {}
+
+    def add(self, trace: DriveTrace) -> None:
+        if not len(trace.t):
+            return
+        v = trace.values
+        error = v["i_mean"] - v["i_ref"]
+        at_limit = (np.abs(v["i_ref"]) >= self.current_limit if np.isfinite(self.current_limit)
+                    else np.zeros_like(error, bool))
+        sums = {"error_sq": np.sum(error ** 2, axis=0), "v_saturated_s": np.sum(v["v_saturated_s"], axis=0),
+                "at_limit": np.sum(at_limit, axis=0), "drawn": np.sum(np.clip(v["energy_j"], 0, None), axis=0),
+                "regenerated": -np.sum(np.clip(v["energy_j"], None, 0), axis=0),
+                "copper": np.sum(v["copper_j"], axis=0)}
+        peaks = {"error_max": np.max(np.abs(error), axis=0), "voltage": np.max(np.abs(v["v_mean"]), axis=0),
+                 "power": np.max(v["energy_j"] / self.Ts, axis=0)}   # a step's mean electrical power
+        first = not self.steps
+        self.motors = trace.motors
+        self.steps += len(trace.t)
+        self.sums = sums if first else {k: self.sums[k] + sums[k] for k in self.SUMS}
+        self.peaks = peaks if first else {k: np.maximum(self.peaks[k], peaks[k]) for k in self.PEAKS}
+
+    def report(self) -> dict:
+        per_motor = lambda a: [float(x) for x in a]      # noqa: E731
+        s, p = self.sums, self.peaks
+        return {
+            "motors": self.motors,
+            "tracking_error_rms_A": per_motor(np.sqrt(s["error_sq"] / self.steps)),
+            "tracking_error_max_A": per_motor(p["error_max"]),
+            "voltage_saturated_s": per_motor(s["v_saturated_s"]),
+            "current_limited_s": per_motor(s["at_limit"] * self.Ts),
+            "peak_voltage_V": per_motor(p["voltage"]),
+            "peak_power_W": per_motor(p["power"]),
+            "energy_drawn_J": per_motor(s["drawn"]),
+            "energy_regenerated_J": per_motor(s["regenerated"]),
+            "copper_loss_J": per_motor(s["copper"]),
+            "steps": int(self.steps),
+        }
 
 
 def markdown(drive: dict, settings: dict, k_t: float) -> str:

@@ -124,3 +124,18 @@ def test_the_figure_shows_current_voltage_power_and_the_errors(tmp_path, monkeyp
     assert len(fig.axes) == 3
     with Image.open(tmp_path / "three.png") as image:
         assert image.size == (720, 720)
+
+
+def test_totals_over_parts_are_the_whole_traces_report():
+    trace = drive.drive_trace(drive_series(), 4_000_000)
+    whole = drive.drive_report(trace, TS, current_limit=3.0)
+    totals = drive.DriveTotals(TS, 3.0)
+    for rows in ([0], [], [1, 2], [3]):    # an empty part adds nothing
+        totals.add(drive.DriveTrace(trace.t[rows], trace.motors, {q: v[rows] for q, v in trace.values.items()}))
+    parts = totals.report()
+    assert parts.pop("steps") == 4 and parts.pop("motors") == ["m1", "m2"]
+    for key, value in parts.items():
+        assert value == pytest.approx(whole[key], rel=1e-12), key
+    # The part that holds a peak sets it, wherever it comes: the voltage's −30 V is in the second part.
+    assert parts["peak_voltage_V"] == [30.0, 2.0] and parts["tracking_error_max_A"] == pytest.approx([0.5, 0.1])
+    assert parts["energy_regenerated_J"] == pytest.approx([0.003, 0.001])

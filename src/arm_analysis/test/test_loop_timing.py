@@ -77,3 +77,47 @@ def test_the_paragraph_says_each_figure_in_its_unit():
     assert pace == ("Latency median 0.250 ms, p99 0.397 ms, max 0.400 ms. Step period mean 1.0500 ms, jitter (std) "
                     "0.1118 ms, range 0.900–1.200 ms; tick lateness p99 0.040 ms; simulated time ran at 0.952× the "
                     "wall clock.")
+
+
+def test_quantiles_are_numpys_percentiles_within_half_a_bin():
+    from arm_analysis.loop_timing import Quantiles
+    rng = np.random.default_rng(5)
+    values = np.concatenate([rng.exponential(2e-4, 5000), [math.nan, 3e-3]])
+    q = Quantiles()
+    for part in np.array_split(values, 7):
+        q.add(part)
+    finite = values[np.isfinite(values)]
+    assert q.n == len(finite) and q.max == finite.max() and q.min == finite.min()
+    for p in (0, 1, 50, 90, 99, 99.9):
+        assert abs(q.percentile(p) - np.percentile(finite, p)) <= Quantiles.BIN_S / 2, p
+    assert q.percentile(100) == finite.max()
+    assert math.isnan(Quantiles().percentile(50))
+
+
+def test_quantiles_beyond_the_range_give_the_maximum_and_below_zero_the_minimum():
+    from arm_analysis.loop_timing import Quantiles
+    q = Quantiles()
+    q.add(np.array([-2e-6, 1e-3, 0.5, 0.7]))
+    assert q.percentile(0) == -2e-6 and q.percentile(100) == 0.7
+    assert q.percentile(99) == 0.7                     # its order statistics are past RANGE_S: the maximum
+    assert q.percentile(100 / 3) == pytest.approx(1e-3, abs=Quantiles.BIN_S / 2)
+
+
+def test_totals_over_parts_are_the_whole_traces_report():
+    from arm_analysis.loop_timing import LoopTotals, Quantiles
+    trace = loop_trace(series())
+    whole = timing_report(trace, TS, [STATUS])
+    totals = LoopTotals(TS)
+    for rows in ([0, 1], [2], [3, 4]):
+        totals.add(type(trace)(trace.t[rows], trace.latency_s[rows], trace.tick_late_s[rows], trace.period_s[rows],
+                               trace.held[rows]))
+    parts = totals.report([STATUS])
+    assert parts.pop("percentile_bin_s") == Quantiles.BIN_S
+    assert {k: parts[k] for k in ("Ts", "steps", "counts", "fractions", "held_steps")} == {
+        k: whole[k] for k in ("Ts", "steps", "counts", "fractions", "held_steps")}
+    assert parts["period_s"] == pytest.approx(whole["period_s"], rel=1e-9)
+    assert parts["realtime_factor"] == pytest.approx(whole["realtime_factor"], rel=1e-12)
+    for group in ("latency_s", "tick_late_s", "period_deviation_s"):
+        assert parts[group] == pytest.approx(whole[group], abs=Quantiles.BIN_S / 2), group
+    empty = LoopTotals(TS).report([])
+    assert empty["steps"] == 0 and math.isnan(empty["realtime_factor"]) and math.isnan(empty["period_s"]["min"])

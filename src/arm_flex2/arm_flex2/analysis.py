@@ -58,8 +58,10 @@ def _state(series, pos: str, vel: str, what: str) -> np.ndarray:
     return x
 
 
-def from_recording(rec: Recording) -> Flex2Recording:
-    """flex2's reading of a recording: the state x and the reference x̃ at the stamps both have."""
+def from_recording(rec: Recording, ends_run: bool = True) -> Flex2Recording:
+    """flex2's reading of a recording: the state x and the reference x̃ at the stamps both have. `ends_run`: the
+    recording's last state is the run's final one, which starts no step (False for a long run's earlier
+    stretches, whose last state does start one)."""
     if not rec.has("/joint_states"):
         raise NotAnalysable(f"{rec.path}: no /joint_states in the recording")
     states = rec.joint_states
@@ -69,8 +71,8 @@ def from_recording(rec: Recording) -> Flex2Recording:
     x_ref = _state(ref, "position", "velocity", "/arm/reference") if ref is not None else np.zeros((0, 8))
     ref_stamps = ref.stamps_ns if ref is not None else np.zeros(0, np.int64)
     common, i_state, i_ref = np.intersect1d(states.stamps_ns, ref_stamps, return_indices=True)
-    drive = drive_analysis.drive_trace(rec.topic("/arm/drive"), int(states.stamps_ns[-1])) \
-        if rec.has("/arm/drive") else None
+    t_end_ns = int(states.stamps_ns[-1]) if ends_run else np.iinfo(np.int64).max
+    drive = drive_analysis.drive_trace(rec.topic("/arm/drive"), t_end_ns) if rec.has("/arm/drive") else None
     loop = loop_timing_analysis.loop_trace(rec.topic("/arm/loop_timing")) if rec.has("/arm/loop_timing") else None
     return Flex2Recording(common / 1e9, x[i_state], x_ref[i_ref], torque[i_state], rec.run_info, rec.diagnostics,
                           rec.design, rec.truncated, rec.truncation_reason, states.duplicates, rec.path, drive, loop)
@@ -129,15 +131,14 @@ def whole_run(errors: np.ndarray) -> dict:
             "rms": {ERROR_NAMES[c]: float(np.sqrt(np.mean(errors[:, c] ** 2))) for c in POSITION_COLUMNS}}
 
 
-def _beside_twins(report: dict, rec: Flex2Recording, settings: dict, window) -> None:
-    """The drive's report beside the ideal source's twin, the real-time loop's beside the lockstep twin."""
-    Ts = float(settings.get("Ts", 1e-3))
-    if rec.drive is not None:
-        report["drive"] = drive_analysis.drive_report(rec.drive, Ts, float(settings.get("current_limit", math.inf)))
-        report["drive"]["ideal"] = twin_comparison(rec, {**settings, "mode": "ideal"}, window)
-    if rec.loop is not None:
-        report["realtime"] = loop_timing_analysis.timing_report(rec.loop, Ts, rec.diagnostics)
-        report["realtime"]["lockstep"] = twin_comparison(rec, settings, window)
+def add_twins(report: dict, settings: dict, drive: dict | None, realtime: dict | None) -> None:
+    """The drive's report beside the ideal source's twin, the real-time loop's beside the lockstep twin, from the
+    report's window errors and whole-run RMS."""
+    ours = (report["errors"], report["whole_run"]["rms"], tuple(report["window"]))
+    if drive is not None:
+        report["drive"] = {**drive, "ideal": beside_twin(*ours, {**settings, "mode": "ideal"})}
+    if realtime is not None:
+        report["realtime"] = {**realtime, "lockstep": beside_twin(*ours, settings)}
 
 
 def analyse(rec: Flex2Recording, window: tuple[float, float] | None = None, published: dict | None = None) -> dict:
@@ -149,7 +150,11 @@ def analyse(rec: Flex2Recording, window: tuple[float, float] | None = None, publ
     settings = rec.run_info.get("settings", {})
     report = report_of_run(rec, window, window_note, errors, currents(rec, settings), whole_run(rec.errors),
                            len(rec.t))
-    _beside_twins(report, rec, settings, window)
+    Ts = float(settings.get("Ts", 1e-3))
+    add_twins(report, settings,
+              drive_analysis.drive_report(rec.drive, Ts, float(settings.get("current_limit", math.inf)))
+              if rec.drive is not None else None,
+              loop_timing_analysis.timing_report(rec.loop, Ts, rec.diagnostics) if rec.loop is not None else None)
     if published and not window_note:
         report["published"] = compare(errors, published)
     return report
@@ -187,6 +192,9 @@ def report_of_run(rec: Flex2Recording, window, window_note: str, errors: dict, m
     }
 
 
+TWIN_MAX_S = 300.0   # [s]: the twin keeps every step (0.5 kB: 150 MB for 300 s at 1 kHz); a longer run has none
+
+
 @functools.lru_cache(maxsize=4)
 def _twin(settings_json: str):
     from arm_common.system import simulate
@@ -194,7 +202,10 @@ def _twin(settings_json: str):
 
 
 def twin_run(settings: dict):
-    """The numpy twin of a run's settings (it equals the lockstep stack bit for bit), or None."""
+    """The numpy twin of a run's settings (it equals the lockstep stack bit for bit), or None (none for these
+    settings, it diverged, or the run is longer than TWIN_MAX_S)."""
+    if float(settings.get("duration", 0.0)) > TWIN_MAX_S:
+        return None
     try:
         twin = _twin(json.dumps(settings, sort_keys=True, default=float))
     except (KeyError, ValueError):
@@ -207,14 +218,21 @@ def twin_comparison(rec: "Flex2Recording", settings: dict, window) -> dict | Non
     twin = twin_run(settings)
     if twin is None or twin.t[-1] < window[0]:
         return None
+    return beside_twin(windowed_extremes(rec.t, rec.errors, window), whole_run(rec.errors)["rms"], window, settings)
+
+
+def beside_twin(errors: dict, rms: dict, window, settings: dict) -> dict | None:
+    """A run's window errors (windowed_extremes) and whole-run RMS of its position errors beside the twin's."""
+    twin = twin_run(settings)
+    if twin is None or twin.t[-1] < window[0]:
+        return None
     e_twin = ERROR_SIGN * (twin.x - twin.extra["x_ref"])
-    ours, theirs = windowed_extremes(rec.t, rec.errors, window), windowed_extremes(twin.t, e_twin, window)
+    theirs = windowed_extremes(twin.t, e_twin, window)
     out = {}
     for name, c in zip(POSITION_ERRORS, POSITION_COLUMNS):
-        out[name] = {"run": ours[name]["signed"], "twin": theirs[name]["signed"],
-                     "difference": ours[name]["signed"] - theirs[name]["signed"],
-                     "rms_run": float(np.sqrt(np.mean(rec.errors[:, c] ** 2))),
-                     "rms_twin": float(np.sqrt(np.mean(e_twin[:, c] ** 2)))}
+        out[name] = {"run": errors[name]["signed"], "twin": theirs[name]["signed"],
+                     "difference": errors[name]["signed"] - theirs[name]["signed"],
+                     "rms_run": rms[name], "rms_twin": float(np.sqrt(np.mean(e_twin[:, c] ** 2)))}
     return out
 
 

@@ -35,13 +35,22 @@ def whole_run_line(whole: dict) -> str:
             + "; RMS " + ", ".join(f"{k} {v:.4g}" for k, v in whole["rms"].items()) + ".")
 
 
+def no_twin_line(report: dict) -> str:
+    """Why a long run has no twin beside it, or nothing."""
+    duration = float(report["settings"].get("duration", 0.0))
+    if duration <= flex2_analysis.TWIN_MAX_S:
+        return ""
+    return (f"\n\nNo twin beside it: the run's {duration:g} s are longer than the "
+            f"{flex2_analysis.TWIN_MAX_S:g} s a twin is run for (it holds every step in memory).")
+
+
 def drive_text(report: dict) -> str:
     text = drive_analysis.markdown(report["drive"], report["settings"], motor_k_t(report["settings"]))
     if report["drive"].get("ideal"):
         text += ("\n\nThe arm's errors against the ideal current source (the same settings with mode=ideal; "
                  "window statistic and whole-run RMS):\n\n"
                  + flex2_analysis.twin_table(report["drive"]["ideal"], "this drive", "ideal"))
-    return text
+    return text + no_twin_line(report)
 
 
 def realtime_text(report: dict) -> str:
@@ -49,7 +58,7 @@ def realtime_text(report: dict) -> str:
     if report["realtime"].get("lockstep"):
         text += "\n\n" + flex2_analysis.twin_table(report["realtime"]["lockstep"], "real-time",
                                                    "lockstep (same settings)")
-    return text
+    return text + no_twin_line(report)
 
 
 def markdown(report: dict) -> str:

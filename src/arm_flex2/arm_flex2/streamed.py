@@ -4,17 +4,20 @@ The recording is read as `CHUNK_S` stretches of simulated time (arm_analysis.rec
 flex2 reads a whole run (arm_flex2.analysis.from_recording) and gathered into the window's extremes, the
 whole-run peaks and RMS and the currents (arm_analysis.streaming_stats), and into the rows a plot keeps (min and
 max of every curve in `PLOT_BINS` runs a stretch). A run of one stretch (the 20 s runs) is analysed whole, as
-before, to the last digit. Runs with the drive's or the real-time loop's own series (mode=electrical|switching,
-clock=realtime) are analysed whole too: their comparisons need the twin of the whole run.
+before, to the last digit. The drive's and the real-time loop's own series (mode=electrical|switching,
+clock=realtime) are gathered the same way (arm_analysis.drive.DriveTotals, arm_analysis.loop_timing.LoopTotals);
+their twins are run up to arm_flex2.analysis.TWIN_MAX_S.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from arm_analysis.recording_chunks import chunks, first_stretch
+from arm_analysis.drive import DriveTotals, DriveTrace
+from arm_analysis.loop_timing import LoopTotals
+from arm_analysis.recording_chunks import Chunked, first_stretch
 from arm_analysis.streaming_stats import PeakRms, WindowExtremes, decimation_rows
-from arm_flex2.analysis import (ERROR_NAMES, POSITION_COLUMNS, Flex2Recording, analyse, analysis_window, compare,
-                                from_recording, report_of_run)
+from arm_flex2.analysis import (ERROR_NAMES, POSITION_COLUMNS, Flex2Recording, add_twins, analyse, analysis_window,
+                                compare, from_recording, report_of_run)
 from arm_flex2.parameters import plant_k_t
 from arm_analysis.recording import NotAnalysable
 
@@ -25,10 +28,14 @@ PLOT_BINS = 50     # min/max runs a stretch for the plots: 6 000 over an hour, m
 class Gathered:
     """What the stretches add up to: the statistics, and the rows of each stretch the plots keep."""
 
-    def __init__(self, window: tuple[float, float]):
+    def __init__(self, window: tuple[float, float], settings: dict):
         self.window = WindowExtremes(window)
         self.errors, self.torque = PeakRms(), PeakRms()
+        Ts = float(settings.get("Ts", 1e-3))
+        self.drive = DriveTotals(Ts, float(settings.get("current_limit", np.inf)))
+        self.loop = LoopTotals(Ts)
         self.rows: list[Flex2Recording] = []
+        self.drive_rows: list[DriveTrace] = []
         self.samples = self.duplicates = 0
         self.t_end = np.nan
 
@@ -43,39 +50,45 @@ class Gathered:
         keep = decimation_rows(np.column_stack([e, part.x[:, 0::2], part.motor_torque]), PLOT_BINS)
         self.rows.append(Flex2Recording(part.t[keep], part.x[keep], part.x_ref[keep], part.motor_torque[keep],
                                         {}, [], None, False, "", 0, part.path))
+        if part.drive is not None:
+            self.drive.add(part.drive)
+            self.drive_rows.append(_decimated(part.drive))
+        if part.loop is not None:
+            self.loop.add(part.loop)
+
+
+def _decimated(trace: DriveTrace) -> DriveTrace:
+    keep = decimation_rows(np.column_stack([trace.values[q] for q in sorted(trace.values)]), PLOT_BINS)
+    return DriveTrace(trace.t[keep], trace.motors, {q: v[keep] for q, v in trace.values.items()})
 
 
 def analyse_long(path, window=None, published_of=lambda run_info: None):
-    """(report, the Flex2Recording the plots draw) of the recording at `path`: whole when it is one stretch or
-    has the drive's or the loop's series, else stretch by stretch (module docstring). `published_of(run_info)`:
-    the published values the run compares with (None: none)."""
+    """(report, the Flex2Recording the plots draw) of the recording at `path`: whole when it is one stretch, else
+    stretch by stretch (module docstring). `published_of(run_info)`: the published values the run compares with
+    (None: none)."""
     part, long = first_stretch(path, CHUNK_S)
-    first = from_recording(part)
+    first = from_recording(part, ends_run=not long)
     del part        # its messages: the pass below reads them again
-    if not long or first.drive is not None or first.loop is not None:
-        whole = from_recording(_whole(path)) if long else first
-        return analyse(whole, window, published_of(whole.run_info)), whole
+    if not long:
+        return analyse(first, window, published_of(first.run_info)), first
     t_first = float(first.t[0])
+    settings = first.run_info.get("settings", {})
     chosen = tuple(window) if window is not None else tuple(first.run_info.get("window", (t_first, np.inf)))
-    gathered, last = _gather(path, (float(chosen[0]), float(chosen[1])))
+    gathered, last = _gather(path, (float(chosen[0]), float(chosen[1])), settings)
     final, note = analysis_window(spanning(last, t_first, gathered.t_end), window)
     if note:   # the run ends before the window: its last quarter, in a second pass
-        gathered, last = _gather(path, final)
+        gathered, last = _gather(path, final, settings)
     return _report(gathered, last, final, note, published_of(last.run_info)), _plotted(gathered, last)
 
 
-def _whole(path):
-    from arm_analysis.recording import load
-    return load(path)
-
-
-def _gather(path, window) -> tuple[Gathered, Flex2Recording]:
+def _gather(path, window, settings: dict) -> tuple[Gathered, Flex2Recording]:
     """One pass: every stretch gathered; the last one read (its statuses are the run's)."""
-    gathered, last = Gathered(window), None
-    for part in chunks(path, CHUNK_S):
+    gathered, last = Gathered(window, settings), None
+    passing = Chunked(path, CHUNK_S)
+    for part in passing:
         if not part.has("/joint_states"):
             continue
-        last = from_recording(part)
+        last = from_recording(part, ends_run=not passing.more)
         if len(last.t):
             gathered.add(last)
     if last is None:
@@ -108,6 +121,8 @@ def _report(g: Gathered, last: Flex2Recording, window, note: str, published: dic
              "rms": {ERROR_NAMES[c]: float(rms[c]) for c in POSITION_COLUMNS}}
     last.duplicates = g.duplicates
     report = report_of_run(last, window, note, errors, currents, whole, g.samples)
+    add_twins(report, settings, g.drive.report() if g.drive.steps else None,
+              g.loop.report(last.diagnostics) if g.loop.steps else None)
     if published and not note:
         report["published"] = compare(errors, published)
     return report
@@ -119,4 +134,11 @@ def _plotted(g: Gathered, last: Flex2Recording) -> Flex2Recording:
     return Flex2Recording(np.concatenate([r.t for r in rows]), np.concatenate([r.x for r in rows]),
                           np.concatenate([r.x_ref for r in rows]), np.concatenate([r.motor_torque for r in rows]),
                           last.run_info, last.diagnostics, last.design, last.truncated, last.truncation_reason,
-                          g.duplicates, last.path)
+                          g.duplicates, last.path, _joined(g.drive_rows))
+
+
+def _joined(traces: list[DriveTrace]) -> DriveTrace | None:
+    if not traces:
+        return None
+    return DriveTrace(np.concatenate([d.t for d in traces]), traces[0].motors,
+                      {q: np.concatenate([d.values[q] for d in traces]) for q in traces[0].values})

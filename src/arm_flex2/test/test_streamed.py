@@ -57,3 +57,34 @@ def test_a_recording_of_one_stretch_is_analysed_whole(tmp_path):
     whole = analyse(from_recording(load(path)))
     report, plotted = streamed.analyse_long(path)
     assert dumps(report) == dumps(whole) and len(plotted.t) == whole["samples"]
+
+
+@pytest.fixture(scope="module")
+def long_drive_bag(tmp_path_factory):
+    return write_long_flex2_bag(tmp_path_factory.mktemp("long_drive") / "run", drive=True, loop=True)[0]
+
+
+def test_a_long_runs_drive_and_loop_figures_are_the_whole_runs(long_drive_bag):
+    from arm_analysis.loop_timing import Quantiles
+    whole = analyse(from_recording(load(long_drive_bag)))
+    report, plotted = streamed.analyse_long(long_drive_bag)
+    drive, whole_drive = report["drive"], whole["drive"]
+    assert drive["steps"] == whole_drive["steps"] == 750          # every step the plant ran, none at the joins
+    for key in ("tracking_error_max_A", "peak_voltage_V", "peak_power_W", "motors", "ideal"):
+        assert drive[key] == whole_drive[key]
+    for key in ("tracking_error_rms_A", "voltage_saturated_s", "current_limited_s", "energy_drawn_J",
+                "energy_regenerated_J", "copper_loss_J"):
+        assert drive[key] == pytest.approx(whole_drive[key], rel=1e-12)
+    assert 0 < drive["current_limited_s"][0] < 150.0              # the 60 A limit is met now and then
+    loop, whole_loop = report["realtime"], whole["realtime"]
+    assert loop["percentile_bin_s"] == Quantiles.BIN_S and "percentile_bin_s" not in whole_loop
+    for key in ("steps", "held_steps", "counts", "lockstep"):
+        assert loop[key] == whole_loop[key]
+    for group in ("latency_s", "tick_late_s", "period_deviation_s"):
+        for stat, value in whole_loop[group].items():
+            assert abs(loop[group][stat] - value) <= Quantiles.BIN_S / 2, (group, stat)
+    assert loop["period_s"] == pytest.approx(whole_loop["period_s"], rel=1e-9)
+    # The drive's figure draws every stretch's rows, the extremes among them.
+    rec = from_recording(load(long_drive_bag))
+    assert set(plotted.drive.t) <= set(rec.drive.t) and plotted.drive.t[-1] == rec.drive.t[-1]
+    assert plotted.drive.values["v_mean"].max() == rec.drive.values["v_mean"].max()
