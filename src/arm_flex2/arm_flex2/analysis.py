@@ -20,6 +20,7 @@ from arm_analysis import drive as drive_analysis, loop_timing as loop_timing_ana
 from arm_analysis.recording import NotAnalysable, Recording, as_recording, last_status_values
 from arm_flex2.parameters import plant_k_t
 from arm_flex2.model import JOINT_NAMES
+from arm_sim.twin import LONGEST_TWIN_S
 
 ERROR_READING = "x - x_ref"          # the published tables' sign (the printed definition is x_ref − x)
 ERROR_SIGN = +1.0                    # e = ERROR_SIGN · (x − x̃)
@@ -192,9 +193,6 @@ def report_of_run(rec: Flex2Recording, window, window_note: str, errors: dict, m
     }
 
 
-TWIN_MAX_S = 300.0   # [s]: the twin keeps every step (0.5 kB: 150 MB for 300 s at 1 kHz); a longer run has none
-
-
 @functools.lru_cache(maxsize=4)
 def _twin(settings_json: str):
     from arm_common.system import simulate
@@ -203,8 +201,8 @@ def _twin(settings_json: str):
 
 def twin_run(settings: dict):
     """The numpy twin of a run's settings (it equals the lockstep stack bit for bit), or None (none for these
-    settings, it diverged, or the run is longer than TWIN_MAX_S)."""
-    if float(settings.get("duration", 0.0)) > TWIN_MAX_S:
+    settings, it diverged, or the run is longer than LONGEST_TWIN_S)."""
+    if float(settings.get("duration", 0.0)) > LONGEST_TWIN_S:
         return None
     try:
         twin = _twin(json.dumps(settings, sort_keys=True, default=float))

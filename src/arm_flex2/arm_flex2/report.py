@@ -11,6 +11,7 @@ from arm_flex2 import streamed
 from arm_flex2.analysis import ERROR_NAMES, POSITION_ERRORS, Flex2Recording
 from arm_flex2.parameters import motor_k_t, plant_k_t
 from arm_flex2.published_tables import published_for
+from arm_sim.twin import no_twin_note
 
 
 def error_table(report: dict) -> str:
@@ -36,12 +37,9 @@ def whole_run_line(whole: dict) -> str:
 
 
 def no_twin_line(report: dict) -> str:
-    """Why a long run has no twin beside it, or nothing."""
-    duration = float(report["settings"].get("duration", 0.0))
-    if duration <= flex2_analysis.TWIN_MAX_S:
-        return ""
-    return (f"\n\nNo twin beside it: the run's {duration:g} s are longer than the "
-            f"{flex2_analysis.TWIN_MAX_S:g} s a twin is run for (it holds every step in memory).")
+    """Why a long run has no twin beside it, as a paragraph, or nothing."""
+    note = no_twin_note(float(report["settings"].get("duration", 0.0)))
+    return "\n\n" + note if note else ""
 
 
 def drive_text(report: dict) -> str:

@@ -6,7 +6,7 @@ whole-run peaks and RMS and the currents (arm_analysis.streaming_stats), and int
 max of every curve in `PLOT_BINS` runs a stretch). A run of one stretch (the 20 s runs) is analysed whole, as
 before, to the last digit. The drive's and the real-time loop's own series (mode=electrical|switching,
 clock=realtime) are gathered the same way (arm_analysis.drive.DriveTotals, arm_analysis.loop_timing.LoopTotals);
-their twins are run up to arm_flex2.analysis.TWIN_MAX_S.
+their twins are run up to arm_sim.twin.LONGEST_TWIN_S.
 """
 from __future__ import annotations
 

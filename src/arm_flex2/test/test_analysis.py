@@ -222,7 +222,8 @@ def test_no_twin_for_settings_that_cannot_run_or_that_diverge():
     diverging = load("flex2-point").with_overrides({"controller": "pd", "command": "zoh", "Ts": 5e-4, "substeps": 1,
                                                     "duration": 2.0}).settings
     assert analysis.twin_run(diverging) is None
-    too_long = load("flex2-point").with_overrides({"controller": "pd", "duration": analysis.TWIN_MAX_S + 1}).settings
+    too_long = load("flex2-point").with_overrides({"controller": "pd",
+                                                   "duration": analysis.LONGEST_TWIN_S + 1}).settings
     assert analysis.twin_run(too_long) is None          # None at once: the hour's twin is never run
 
 

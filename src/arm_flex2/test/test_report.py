@@ -122,9 +122,9 @@ def test_the_drive_text_is_the_drives_table_and_the_errors_beside_the_ideal_sour
 
 
 def test_a_run_longer_than_a_twin_says_why_it_has_none():
-    from arm_flex2.analysis import TWIN_MAX_S
+    from arm_sim.twin import LONGEST_TWIN_S
     from arm_flex2.report import no_twin_line
-    assert no_twin_line(known_report(settings={"duration": TWIN_MAX_S})) == ""
+    assert no_twin_line(known_report(settings={"duration": LONGEST_TWIN_S})) == ""
     assert no_twin_line(known_report(settings={})) == ""
     line = no_twin_line(known_report(settings={"duration": 3600.0}))
     assert line == ("\n\nNo twin beside it: the run's 3600 s are longer than the 300 s a twin is run for (it holds "

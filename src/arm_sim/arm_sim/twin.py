@@ -17,6 +17,19 @@ from arm_common.motor_law import MotorLaw
 from arm_sim.divergence import DivergenceCheck
 
 
+# [s]: an analysis runs a twin beside a run of at most this long: the twin keeps every step (flex2: 0.5 kB, so
+# 150 MB for 300 s at 1 kHz); a longer run's report says it has none.
+LONGEST_TWIN_S = 300.0
+
+
+def no_twin_note(duration: float) -> str:
+    """The sentence a report gives when a run of `duration` [s] is too long for a twin beside it, or ""."""
+    if duration <= LONGEST_TWIN_S:
+        return ""
+    return (f"No twin beside it: the run's {duration:g} s are longer than the {LONGEST_TWIN_S:g} s a twin is run "
+            "for (it holds every step in memory).")
+
+
 @dataclass(frozen=True)
 class Measurement:
     """What /joint_states of step k carries: its stamp and the plant's measured arrays."""

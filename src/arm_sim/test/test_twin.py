@@ -72,3 +72,10 @@ def test_the_measurement_is_a_frozen_record():
     m = Measurement(0, 0, ("q",), np.zeros(1), np.zeros(1), np.zeros(1))
     with pytest.raises(AttributeError):
         m.k = 1
+
+
+def test_a_run_longer_than_the_longest_twin_is_said_to_have_none():
+    from arm_sim.twin import LONGEST_TWIN_S, no_twin_note
+    assert no_twin_note(LONGEST_TWIN_S) == "" and no_twin_note(20.0) == ""
+    assert no_twin_note(3600.0) == ("No twin beside it: the run's 3600 s are longer than the 300 s a twin is run for "
+                                    "(it holds every step in memory).")
