@@ -85,6 +85,7 @@ class TaskPool:
             return
         stopped = exc_type is not None   # interrupted (or failed): no task queued, none left running
         workers_left = list((getattr(self.pool, "_processes", None) or {}).values()) if stopped else []
+        manager = getattr(self.pool, "_executor_manager_thread", None)
         self.pool.shutdown(wait=not stopped, cancel_futures=True)
         for process in workers_left:
             process.terminate()
@@ -92,3 +93,7 @@ class TaskPool:
             process.join(timeout=self.TERMINATE_GRACE_S)
             if process.is_alive():
                 process.kill()
+        # The pool's own thread reaps the workers it sees die; until it has, a worker it reaped can still read
+        # as alive here (two threads wait for one child), so the pool is left once that thread is done.
+        if stopped and manager is not None:
+            manager.join(timeout=self.TERMINATE_GRACE_S)

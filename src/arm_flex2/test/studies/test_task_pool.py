@@ -10,6 +10,21 @@ from arm_flex2.studies import task_pool
 from arm_flex2.studies.task_pool import TaskPool, TaskProgress
 
 
+def ends_within(pid: int, seconds: float) -> bool:
+    """Whether process `pid` has ended (gone, or dead and not yet reaped) within `seconds`: read from /proc, not
+    from multiprocessing's bookkeeping, which two threads waiting for one child can leave stale."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        try:
+            state = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()[0]
+        except FileNotFoundError:
+            return True
+        if state == "Z":
+            return True
+        time.sleep(0.02)
+    return False
+
+
 class Clock:
     def __init__(self):
         self.now = 100.0
@@ -92,8 +107,8 @@ def test_a_failure_in_the_study_terminates_the_workers():
             workers = list(pool.pool._processes.values())
             raise RuntimeError("stop")
     for process in workers:                  # terminated, not left to finish their 8 s
-        process.join(timeout=5)
-        assert not process.is_alive()
+        assert ends_within(process.pid, 5)
+        assert not process.is_alive()        # and the pool has reaped it before it was left
     assert time.monotonic() - start < 7.0
     # Nothing was left to run to its end: each task is cancelled, failed with the pool, or never finishes.
     assert not any(f.done() and not f.cancelled() and f.exception() is None for f in [*running, queued])
@@ -126,6 +141,6 @@ def test_a_worker_deaf_to_sigterm_is_killed():
             workers = list(pool.pool._processes.values())
             raise RuntimeError("stop")
     for process in workers:
-        process.join(timeout=1)
+        assert ends_within(process.pid, 1)
         assert not process.is_alive()
     assert time.monotonic() - start < 20 - TaskPool.TERMINATE_GRACE_S
