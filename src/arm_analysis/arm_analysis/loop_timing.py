@@ -92,6 +92,9 @@ class Quantiles:
         self.min, self.max = min(self.min, float(v.min())), max(self.max, float(v.max()))
 
     def percentile(self, q: float) -> float:
+        """The q-th percentile (0 ≤ q ≤ 100) of the values added; NaN when there are none."""
+        if not 0 <= q <= 100:
+            raise ValueError(f"q = {q} is invalid: allowed 0 to 100")
         if not self.n:
             return math.nan
         rank = (self.n - 1) * q / 100

@@ -57,7 +57,7 @@ class StepStream:
             if math.isnan(self.crossings[k]):
                 self.crossings[k] = _first_crossing(t, z, level)
         self._settling(t, z)
-        if self.with_effort and len(t) > 1:
+        if self.with_effort:
             self.u_squares += float(np.sum(u[:-1] ** 2 * np.diff(t)))
         self.last = (float(t[-1]), float(z[-1]), float(u[-1]))
 

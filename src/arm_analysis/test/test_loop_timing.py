@@ -121,3 +121,21 @@ def test_totals_over_parts_are_the_whole_traces_report():
         assert parts[group] == pytest.approx(whole[group], abs=Quantiles.BIN_S / 2), group
     empty = LoopTotals(TS).report([])
     assert empty["steps"] == 0 and math.isnan(empty["realtime_factor"]) and math.isnan(empty["period_s"]["min"])
+
+
+def test_quantiles_are_exact_at_the_extremes_and_a_bins_centre_between():
+    from arm_analysis.loop_timing import Quantiles
+    assert (Quantiles.BIN_S, Quantiles.RANGE_S) == (1e-7, 0.1)    # the resolution the docs and reports state
+    two = Quantiles()
+    two.add(np.array([1e-3, 1.00008e-3]))          # the greater in the upper half of its bin: exact all the same
+    assert two.percentile(50) == pytest.approx((1e-3 + 1.00008e-3) / 2, rel=1e-15)
+    three = Quantiles()
+    three.add(np.array([2e-3, 1.00008e-3, 1e-3]))
+    assert three.percentile(50) == pytest.approx(1.00005e-3, rel=1e-12)      # its bin's centre, within 0.05 µs
+    tiny = Quantiles()
+    tiny.add(np.array([0.0, 0.0, 0.0, 5e-8, 1e-3]))
+    assert tiny.percentile(50) == pytest.approx(5e-8, abs=1e-15)             # bin 0's centre (0.05 µs)
+    with pytest.raises(ValueError, match=r"^q = 101 is invalid: allowed 0 to 100$"):
+        tiny.percentile(101)
+    with pytest.raises(ValueError, match=r"^q = -1 is invalid: allowed 0 to 100$"):
+        tiny.percentile(-1)

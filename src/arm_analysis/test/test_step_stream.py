@@ -81,10 +81,34 @@ def test_without_effort_its_metrics_are_nan_and_too_few_samples_or_no_step_are_r
     step = StepStream(0.5)
     step.add([], [])
     step.add([0.0], [0.1])
-    with pytest.raises(ValueError, match="at least 2"):
+    with pytest.raises(ValueError, match=r"^t and y must hold at least 2 samples, got 1$"):
         step.metrics()
     step.add([0.5], [0.5])                            # a straight line from 0.1 to the target over 0.5 s
     assert step.metrics().rise_time == pytest.approx(0.4, rel=1e-12)
     assert step.metrics().settling_time == pytest.approx(0.49, rel=1e-12)
-    with pytest.raises(ValueError, match="zero step"):
+    assert step.count == 2
+    step.add([0.6], [0.5])
+    assert step.count == 3
+    with pytest.raises(ValueError, match=r"^zero step: the target equals the initial value$"):
         StepStream(0.3).add([0.0, 1.0], [0.3, 0.4])
+
+
+def test_samples_exactly_on_a_level_or_on_the_bands_edge_count_as_step_metrics_counts_them():
+    t = np.arange(6.0)
+    on_levels = np.array([0.0, 0.1, 0.5, 0.9, 1.0, 1.0])     # the 10 % and 90 % levels met exactly
+    for cuts in ([], [1], [2, 4]):
+        same(streamed(t, on_levels, None, 1.0, cuts), step_metrics(t, on_levels, target=1.0))
+    edge = np.array([0.0, 0.5, 0.5, 1.0, 1.0, 0.5])           # on a 0.5 band's edge, ending on it
+    for cuts in ([], [2], [3, 5]):
+        step = StepStream(1.0, settling_band=0.5)
+        for rows in np.split(np.arange(6), cuts):
+            step.add(t[rows], edge[rows])
+        same(step.metrics(), step_metrics(t, edge, target=1.0, settling_band=0.5))
+    assert step.metrics().settling_time == 1.0
+    from_zero = StepStream(1.0, rise_levels=(0.0, 0.9))        # a level the first sample meets
+    from_zero.add(t, on_levels)
+    assert from_zero.metrics().rise_time == step_metrics(t, on_levels, target=1.0, rise_levels=(0.0, 0.9)).rise_time
+    wide = StepStream(1.0, settling_band=1.0)                  # a band the response never leaves
+    wide.add(t[:3], on_levels[:3])
+    wide.add(t[3:], on_levels[3:])
+    assert wide.metrics().settling_time == step_metrics(t, on_levels, target=1.0, settling_band=1.0).settling_time == 0

@@ -87,3 +87,43 @@ def test_a_run_longer_than_the_longest_twin_has_none_beside_it():
     too_long = {"setpoint": 1.0, "duration": LONGEST_TWIN_S + 1, "Ts": 0.01}
     assert analysis.lockstep_step(too_long, (0.0, 1.0), 1.0, 0.5) is None     # at once: the twin is never run
     assert analysis.lockstep_step({**too_long, "duration": 0.5}, (0.0, 0.5), 1.0, 0.5)["setpoint_rad"] == 1.0
+
+
+def test_the_window_keeps_the_samples_on_its_edges_and_two_are_enough():
+    t = np.array([0.1 - 1.5e-9, 0.1 - 1e-9, 0.2, 0.3 + 1e-9, 0.3 + 1.5e-9])
+    assert analysis.in_window(t, (0.1, 0.3)).tolist() == [False, True, True, True, False]
+    rep = report_of(recording(T_NS, Q, CURRENT, DESIGN), window=(0.5, 0.6))
+    assert rep["samples"] == 2 and rep["step"]["final_error_rad"] == LINK[6] - 1.0
+    assert report_of(recording(T_NS, Q, CURRENT, DESIGN), window=(0.0, 0.6))["step"]["final_error_rad"] == \
+        LINK[6] - 1.0
+
+
+def test_a_step_is_there_when_the_window_starts_off_the_set_point():
+    t = T_NS / 1e9
+    starts_on = np.concatenate([[1.0], LINK[1:]])      # on the set point at the start, off it right after
+    assert math.isnan(analysis.step_response(t, starts_on, CURRENT, 1.0, 0.5)["rise_s"])
+    leaves_at_once = np.concatenate([[0.0], np.ones(10)])
+    assert analysis.step_response(t, leaves_at_once, CURRENT, 1.0, 0.5)["rise_s"] == pytest.approx(0.08)
+
+
+def test_the_runs_counts_default_to_zero_and_its_own_step_count_wins():
+    rep = report_of(recording(T_NS, Q, CURRENT, DESIGN))
+    assert rep["counts"] == {"rejected": 0, "saturated": 0, "stale": 0, "retransmits": 0}
+    assert rep["truncation_reason"] == "" and rep["steps"] == 10
+    status = [{"name": "sim", "message": "", "values": {"steps": "12"}}]
+    assert report_of(recording(T_NS, Q, CURRENT, DESIGN, diagnostics=status))["steps"] == 12
+
+
+def test_the_loops_period_is_the_sims_own_else_the_settings_else_1_ms():
+    def rec(run_info):
+        return recording(T_NS, Q, CURRENT, DESIGN, run_info)
+    assert analysis.loop_ts(rec({"nodes": {"sim": {"Ts": 0.002}}, "settings": {"Ts": 0.005}})) == 0.002
+    assert analysis.loop_ts(rec({"settings": {"Ts": 0.005}})) == 0.005
+    assert analysis.loop_ts(rec({})) == 1e-3
+
+
+def test_a_run_as_long_as_the_longest_twin_has_one(monkeypatch):
+    monkeypatch.setattr(analysis, "LONGEST_TWIN_S", 0.5)
+    settings = {"setpoint": 1.0, "duration": 0.5, "Ts": 0.01}
+    assert analysis.lockstep_step(settings, (0.0, 0.5), 1.0, 0.5)["setpoint_rad"] == 1.0
+    assert analysis.lockstep_step({**settings, "duration": 0.51}, (0.0, 0.5), 1.0, 0.5) is None
