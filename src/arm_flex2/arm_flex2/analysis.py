@@ -97,13 +97,12 @@ def windowed_extremes(t: np.ndarray, e: np.ndarray, window: tuple[float, float])
             for k, name in enumerate(ERROR_NAMES)}
 
 
-def analysis_window(rec: Flex2Recording, window=None) -> tuple[tuple[float, float], str]:
-    """The window [s] to analyse (the run's own unless given), cut at the run's end, and a note when the run ends
-    before it starts: a run shorter than the published window (a short test run) is analysed over its last
-    quarter."""
+def analysis_window(run_info: dict, t_first: float, t_end: float, window=None) -> tuple[tuple[float, float], str]:
+    """The window [s] to analyse (the run's own unless given, else the whole run [t_first, t_end]), cut at the
+    run's end, and a note when the run ends before it starts: a run shorter than the published window (a short
+    test run) is analysed over its last quarter."""
     if window is None:
-        window = tuple(rec.run_info.get("window", (rec.t[0], rec.t[-1])))
-    t_end = float(rec.t[-1])
+        window = tuple(run_info.get("window", (t_first, t_end)))
     if float(window[0]) >= t_end:
         note = f"the run ends at {t_end:g} s, before the window {list(window)}: last quarter used"
         return (0.75 * t_end, t_end), note
@@ -146,7 +145,7 @@ def analyse(rec: Flex2Recording, window: tuple[float, float] | None = None, publ
     """The report of one run (report.json): errors in the window, currents, counts, the published match."""
     if not len(rec.t):
         raise NotAnalysable(f"{rec.path}: no state with a matching reference was recorded")
-    window, window_note = analysis_window(rec, window)
+    window, window_note = analysis_window(rec.run_info, float(rec.t[0]), float(rec.t[-1]), window)
     errors = windowed_extremes(rec.t, rec.errors, window)
     settings = rec.run_info.get("settings", {})
     report = report_of_run(rec, window, window_note, errors, currents(rec, settings), whole_run(rec.errors),

@@ -10,6 +10,8 @@ their twins are run up to arm_sim.twin.LONGEST_TWIN_S.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from arm_analysis.drive import DriveTotals, DriveTrace
@@ -48,8 +50,9 @@ class Gathered:
         self.duplicates += part.duplicates
         self.t_end = float(part.t[-1])
         keep = decimation_rows(np.column_stack([e, part.x[:, 0::2], part.motor_torque]), PLOT_BINS)
-        self.rows.append(Flex2Recording(part.t[keep], part.x[keep], part.x_ref[keep], part.motor_torque[keep],
-                                        {}, [], None, False, "", 0, part.path))
+        self.rows.append(replace(part, t=part.t[keep], x=part.x[keep], x_ref=part.x_ref[keep],
+                                 motor_torque=part.motor_torque[keep], run_info={}, diagnostics=[], drive=None,
+                                 loop=None))
         if part.drive is not None:
             self.drive.add(part.drive)
             self.drive_rows.append(_decimated(part.drive))
@@ -75,7 +78,7 @@ def analyse_long(path, window=None, published_of=lambda run_info: None):
     settings = first.run_info.get("settings", {})
     chosen = tuple(window) if window is not None else tuple(first.run_info.get("window", (t_first, np.inf)))
     gathered, last = _gather(path, (float(chosen[0]), float(chosen[1])), settings)
-    final, note = analysis_window(spanning(last, t_first, gathered.t_end), window)
+    final, note = analysis_window(last.run_info, t_first, gathered.t_end, window)
     if note:   # the run ends before the window: its last quarter, in a second pass
         gathered, last = _gather(path, final, settings)
     return _report(gathered, last, final, note, published_of(last.run_info)), _plotted(gathered, last)
@@ -91,18 +94,7 @@ def _gather(path, window, settings: dict) -> tuple[Gathered, Flex2Recording]:
         last = from_recording(part, ends_run=not passing.more)
         if len(last.t):
             gathered.add(last)
-    if last is None:
-        raise NotAnalysable(f"{path}: no /joint_states in the recording")
     return gathered, last
-
-
-def spanning(last: Flex2Recording, t_first: float, t_end: float) -> Flex2Recording:
-    """Two rows at the run's first and last times [s] with the last stretch's description: what
-    `analysis_window` reads (the run's own window, its start and its end)."""
-    two = lambda a: np.repeat(a[-1:], 2, axis=0)   # noqa: E731
-    return Flex2Recording(np.array([t_first, t_end]), two(last.x), two(last.x_ref), two(last.motor_torque),
-                          last.run_info, last.diagnostics, last.design, last.truncated, last.truncation_reason, 0,
-                          last.path)
 
 
 def _report(g: Gathered, last: Flex2Recording, window, note: str, published: dict | None) -> dict:

@@ -88,3 +88,42 @@ def test_a_long_runs_drive_and_loop_figures_are_the_whole_runs(long_drive_bag):
     rec = from_recording(load(long_drive_bag))
     assert set(plotted.drive.t) <= set(rec.drive.t) and plotted.drive.t[-1] == rec.drive.t[-1]
     assert plotted.drive.values["v_mean"].max() == rec.drive.values["v_mean"].max()
+
+
+def test_the_runs_own_window_is_the_one_gathered(tmp_path):
+    path = write_long_flex2_bag(tmp_path / "run", seed=5)[0]   # three columns' extremes outside [15, 130] s
+    report, _ = streamed.analyse_long(path)
+    assert report["window"] == [15.0, 130.0]
+    over_the_run = analyse(from_recording(load(path)), (0.0, 150.0))
+    assert report["errors"] == analyse(from_recording(load(path)), (15.0, 130.0))["errors"]
+    assert report["errors"] != over_the_run["errors"]      # the run's extremes outside its window are left out
+
+
+def test_the_published_values_are_set_beside_a_long_runs_window(long_bag):
+    from arm_flex2.analysis import compare
+    published = {"e1": 0.5, "e3": -0.25}
+    report, _ = streamed.analyse_long(long_bag, None, lambda run_info: published)
+    assert report["published"] == compare(report["errors"], published)
+    ended, _ = streamed.analyse_long(long_bag, (500.0, 600.0), lambda run_info: published)
+    assert "published" not in ended                          # the run ended before the window: nothing to compare
+
+
+def test_a_window_without_samples_is_refused_with_its_bounds(long_bag):
+    from arm_analysis.recording import NotAnalysable
+    with pytest.raises(NotAnalysable, match=r"^.*/run: no samples in the window \[100\.01, 100\.02\] s$"):
+        streamed.analyse_long(long_bag, (100.01, 100.02))
+
+
+def test_the_plots_keep_fifty_runs_a_stretch_with_the_angles_extremes(long_bag):
+    assert streamed.PLOT_BINS == 50                          # the resolution docs/running.md states
+    rec = from_recording(load(long_bag))
+    _, plotted = streamed.analyse_long(long_bag)
+    for c in (0, 2, 4, 6):
+        assert rec.x[:, c].max() in plotted.x[:, c] and rec.x[:, c].min() in plotted.x[:, c]
+    assert plotted.duplicates == 1 and not plotted.truncated
+
+
+def test_a_drive_run_of_one_stretch_counts_the_steps_the_plant_ran(tmp_path):
+    path = write_long_flex2_bag(tmp_path / "run", n=50, drive=True)[0]     # 9.8 s: one stretch
+    report, plotted = streamed.analyse_long(path)
+    assert report["drive"]["steps"] == 49 and len(plotted.drive.t) == 49   # not the answer to the final state
