@@ -31,7 +31,7 @@ class Gathered:
 
     def __init__(self, window: tuple[float, float], setpoint: float, Ts: float):
         self.window, self.setpoint = window, setpoint
-        self.step: StepStream | None = None
+        self.step = None                  # a StepStream, once the window's first sample is off the set point
         self.samples = self.states = 0
         self.window_t0 = math.nan         # the first window sample's time
         self.held_peak, self.held_squares = -math.inf, 0.0

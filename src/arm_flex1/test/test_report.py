@@ -29,6 +29,7 @@ def test_the_page_holds_the_step_the_design_and_the_run():
                         f"{m['rms_current_a']:.4g} | {m['final_current_a']:.4g} / 0.5 | 0.05 |")
     assert lines[8] == ("K = [1.2346, 2.0, 3.0, 4.0] A per (rad, rad/s, rad, rad/s); Q = diag([100.0, 1.0, 1.0, "
                         "0.01]), R = 1.0; closed-loop poles of the linearisation: -1+2j, -3.5+0j")
+    assert lines[7] == lines[9] == ""
     assert lines[10] == ("Run: 10 steps, 0.50 s wall (20 steps/s); rejected 0, saturated 0, stale 0, retransmits 0; "
                          "sim: ") and lines[11] == ""
     cut = report.markdown({**rep, "design": {}, "truncated": True, "truncation_reason": "killed"}).split("\n")
@@ -98,5 +99,33 @@ def test_the_figure_is_the_angles_beside_the_set_point_and_the_held_current(tmp_
     assert (current.get_ylabel(), current.get_xlabel()) == ("current [A]", "t [s]")
     assert np.array_equal(data["step.png"]["current"][1], CURRENT)
     assert current.get_lines()[0].get_drawstyle() == "steps-post"
+    assert [line.get_linewidth() for line in angles.get_lines()[1:]] == [0.8, 0.8]    # the motor, the set point
+    assert angles.get_shared_x_axes().joined(angles, current)
+    assert angles.get_position().height == pytest.approx(2 * current.get_position().height, rel=0.02)
     for ax in (angles, current):
         assert ax.xaxis.get_gridlines()[0].get_visible() and ax.xaxis.get_gridlines()[0].get_alpha() == 0.3
+
+
+def test_a_page_without_ts_gives_the_default_and_a_real_time_section_between_blank_lines():
+    rep = report.report_of(realtime_recording())
+    rep["settings"] = {k: v for k, v in rep["settings"].items() if k != "Ts"}
+    lines = report.markdown(rep).split("\n")
+    assert lines[0] == "# unknown: LQR + gravity feedforward on the single flexible joint"
+    assert ", Ts = 0.001 s, duration 0.5 s," in lines[2]
+    at = lines.index(report.lockstep_line(rep))
+    assert lines[at - 2] == loop_timing_paragraph(rep)[-1] and lines[at - 1] == lines[at + 1] == ""
+    assert lines[at + 2].startswith("Run: ")
+
+
+def loop_timing_paragraph(rep):
+    from arm_analysis import loop_timing
+    return loop_timing.markdown(rep["realtime"]["timing"]).split("\n")
+
+
+def test_a_loaded_recording_is_reported_with_its_figure_by_default(tmp_path):
+    write_twin_bag(tmp_path / "run")
+    rep = report.analyse_recording(load(tmp_path / "run"), out=tmp_path / "out")
+    written = report_writer.read(tmp_path / "out")
+    assert written["samples"] == rep["samples"] == 1001 and written["step"]["rise_s"] == rep["step"]["rise_s"]
+    assert (tmp_path / "out" / "step.png").stat().st_size > 0 and rep["system"] == "flex1"
+    assert report.STREAMS is True                      # a long recording's path goes to arm_flex1.streamed
