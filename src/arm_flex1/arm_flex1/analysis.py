@@ -30,7 +30,7 @@ class Flex1Run:
     q: np.ndarray          # (n, 2) link and motor angle [rad]
     current: np.ndarray    # (n,) current held over [t_k, t_k+1) [A]; NaN where none was recorded (the last state)
     setpoint: float
-    rec: Recording
+    rec: Recording | None      # None in the rows a long run's plot keeps of each stretch
 
 
 def from_recording(rec: Recording) -> Flex1Run:

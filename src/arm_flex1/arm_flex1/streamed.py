@@ -43,7 +43,8 @@ class Gathered:
     def add(self, run: Flex1Run) -> None:
         self.states += len(run.t)
         keep = decimation_rows(np.column_stack([run.q, run.current]), PLOT_BINS)
-        self.rows.append(Flex1Run(run.t[keep], run.q[keep], run.current[keep], run.setpoint, run.rec))
+        # the rows alone: the stretch's recording (its messages) is not kept
+        self.rows.append(Flex1Run(run.t[keep], run.q[keep], run.current[keep], run.setpoint, None))
         trace = loop_trace(run.rec.topic("/arm/loop_timing")) if run.rec.has("/arm/loop_timing") else None
         if trace is not None:
             self.loop.add(trace)

@@ -88,6 +88,12 @@ def test_the_plot_draws_a_subset_of_the_runs_rows_with_every_extreme(long_bag):
     assert np.nanmax(run.current) in plotted.current
 
 
+def test_the_plots_rows_keep_no_stretchs_recording(long_bag):
+    gathered, last = streamed._gather(long_bag, (0.0, math.inf), 0.8, 0.02)
+    assert len(gathered.rows) == 3 and all(row.rec is None for row in gathered.rows)   # their messages let go
+    assert gathered.plotted(last).rec is last.rec
+
+
 def test_a_recording_of_one_stretch_is_analysed_whole(tmp_path):
     write_twin_bag(tmp_path / "run")
     whole = whole_report(tmp_path / "run")

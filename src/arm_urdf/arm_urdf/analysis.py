@@ -30,7 +30,7 @@ class UrdfRun:
     joints: tuple
     motors: tuple
     links: int                 # the first `links` joints are links, the rest rotors
-    rec: Recording
+    rec: Recording | None      # None in the rows a long run's plot keeps of each stretch
 
 
 def from_recording(rec: Recording) -> UrdfRun:

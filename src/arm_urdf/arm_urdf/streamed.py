@@ -119,8 +119,9 @@ class Gathered:
             if len(position):
                 self.twist[rotor] = max(self.twist[rotor], float(np.max(np.abs(position[:, r] - position[:, q]))))
         keep = decimation_rows(np.column_stack([part.position - part.reference, part.current]), PLOT_BINS)
+        # the rows alone: the stretch's recording (its messages) is not kept
         self.rows.append(UrdfRun(t[keep], part.position[keep], part.reference[keep], part.current[keep],
-                                 part.joints, part.motors, part.links, part.rec))
+                                 part.joints, part.motors, part.links, None))
 
 
 def analyse_long(path, window=None) -> tuple[dict, UrdfRun]:

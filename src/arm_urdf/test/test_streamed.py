@@ -75,6 +75,16 @@ def test_the_plots_draw_a_subset_of_the_runs_rows_with_every_extreme(bag, short_
     assert np.nanmax(e[:, 0]) in drawn[:, 0] and np.nanmin(e[:, 0]) in drawn[:, 0]
 
 
+def test_the_plots_rows_keep_no_stretchs_recording(bag, short_stretches, monkeypatch):
+    kept = []
+    monkeypatch.setattr(streamed.Gathered, "add", lambda self, part, add=streamed.Gathered.add: (
+        add(self, part), kept.append(self))[0])
+    _, plotted = streamed.analyse_long(bag)
+    rows = kept[-1].rows
+    assert len(rows) == 13 and all(row.rec is None for row in rows)   # their messages are let go
+    assert plotted.rec is not None                                    # the last stretch's describes the run
+
+
 def test_a_recording_of_one_stretch_is_analysed_whole(bag):
     whole = analysis.analyse(analysis.from_recording(load(bag)))
     got, plotted = streamed.analyse_long(bag)
