@@ -355,16 +355,16 @@ def run_bag(folder, close=True, **limits):
 
 # -- a long flex2-like run: minutes of simulated time, random states, for the stretch-by-stretch analysis ------
 LONG_RUN_INFO = {"scenario": "flex2-point", "system": "flex2", "window": [15.0, 130.0],
-                 "settings": {"controller": "pd", "reference": "point", "variant": "published", "k_t": 0.8,
+                 "settings": {"controller": "pd", "reference": "point", "variant": "published", "k_t": 0.6,
                               "Ts": 0.2, "duration": 150.0}}
 
 
-def write_long_flex2_bag(bag_dir, n=751, ts_ns=200_000_000, seed=3, drive=False, loop=False):
+def write_long_flex2_bag(bag_dir, n=751, ts_ns=200_000_000, seed=3, drive=False, loop=False, window=True):
     """n steps ts_ns apart (150 s at 0.2 s), random states and references; step 400 (80 s) re-sent with other
     values 2 s of simulated time later, as a late copy; with `drive`, random /arm/drive series (the driver's
     answer to every state, the final one's too) in mode=electrical with a 60 A limit; with `loop`, random
-    /arm/loop_timing series (latencies in [0, 2 ms], some lost); returns (bag_dir, x (n, 8), x_ref (n, 8),
-    effort)."""
+    /arm/loop_timing series (latencies in [0, 2 ms], some lost); without `window`, a description without one;
+    returns (bag_dir, x (n, 8), x_ref (n, 8), effort)."""
     from arm_motor_drive.electrical import PERIOD_QUANTITIES
     rng = np.random.default_rng(seed)
     x, x_ref, effort = rng.normal(size=(n, 8)), rng.normal(size=(n, 8)), rng.normal(size=(n, 2)) * 100
@@ -374,6 +374,8 @@ def write_long_flex2_bag(bag_dir, n=751, ts_ns=200_000_000, seed=3, drive=False,
                                    _loop_values(rng, n)) if loop else None}
     info = LONG_RUN_INFO if not drive else {**LONG_RUN_INFO, "settings": {**LONG_RUN_INFO["settings"],
                                                                         "mode": "electrical", "current_limit": 60.0}}
+    if not window:
+        info = {k: v for k, v in info.items() if k != "window"}
     writer = BagWriter(bag_dir, storage_chunk_size=4096)
     for topic in ("/joint_states", "/arm/reference", "/clock", "/diagnostics", *(t for t in series if series[t])):
         writer.add_topic(topic, TOPICS.get(topic, "sensor_msgs/msg/JointState"), qos_profiles_yaml())

@@ -127,3 +127,24 @@ def test_a_drive_run_of_one_stretch_counts_the_steps_the_plant_ran(tmp_path):
     path = write_long_flex2_bag(tmp_path / "run", n=50, drive=True)[0]     # 9.8 s: one stretch
     report, plotted = streamed.analyse_long(path)
     assert report["drive"]["steps"] == 49 and len(plotted.drive.t) == 49   # not the answer to the final state
+
+
+def test_a_run_without_a_window_of_its_own_is_analysed_over_all_of_it(tmp_path):
+    path = write_long_flex2_bag(tmp_path / "run", window=False)[0]
+    whole = analyse(from_recording(load(path)))
+    report, _ = streamed.analyse_long(path)
+    assert report["window"] == whole["window"] == [0.0, 150.0] and report["errors"] == whole["errors"]
+
+
+def test_few_bins_keep_each_stretchs_extremes_of_every_curve(long_bag, monkeypatch):
+    monkeypatch.setattr(streamed, "PLOT_BINS", 2)
+    rec = from_recording(load(long_bag))
+    _, plotted = streamed.analyse_long(long_bag)
+    assert len(plotted.t) < len(rec.t) / 3
+    for part in chunks(long_bag, streamed.CHUNK_S):          # each stretch's extremes, not only the run's
+        stretch = from_recording(part)
+        inside = (plotted.t >= stretch.t[0]) & (plotted.t <= stretch.t[-1])
+        for c in (0, 2, 4, 6):
+            assert stretch.x[:, c].max() in plotted.x[inside, c] and stretch.x[:, c].min() in plotted.x[inside, c]
+        for m in range(2):
+            assert stretch.motor_torque[:, m].max() in plotted.motor_torque[inside, m]
