@@ -134,11 +134,11 @@ def whole_run(errors: np.ndarray) -> dict:
 def add_twins(report: dict, settings: dict, drive: dict | None, realtime: dict | None) -> None:
     """The drive's report beside the ideal source's twin, the real-time loop's beside the lockstep twin, from the
     report's window errors and whole-run RMS."""
-    ours = (report["errors"], report["whole_run"]["rms"], tuple(report["window"]))
+    ours, window = (lambda: (report["errors"], report["whole_run"]["rms"])), tuple(report["window"])
     if drive is not None:
-        report["drive"] = {**drive, "ideal": beside_twin(*ours, {**settings, "mode": "ideal"})}
+        report["drive"] = {**drive, "ideal": beside_twin(ours, window, {**settings, "mode": "ideal"})}
     if realtime is not None:
-        report["realtime"] = {**realtime, "lockstep": beside_twin(*ours, settings)}
+        report["realtime"] = {**realtime, "lockstep": beside_twin(ours, window, settings)}
 
 
 def analyse(rec: Flex2Recording, window: tuple[float, float] | None = None, published: dict | None = None) -> dict:
@@ -212,17 +212,17 @@ def twin_run(settings: dict):
 
 def twin_comparison(rec: "Flex2Recording", settings: dict, window) -> dict | None:
     """This run's window errors and whole-run RMS beside those of the twin of `settings`."""
+    return beside_twin(lambda: (windowed_extremes(rec.t, rec.errors, window), whole_run(rec.errors)["rms"]),
+                       window, settings)
+
+
+def beside_twin(ours, window, settings: dict) -> dict | None:
+    """A run's window errors and whole-run RMS of its position errors (`ours()`: windowed_extremes' and
+    whole_run's, read only when there is a twin that reaches the window) beside the twin's."""
     twin = twin_run(settings)
     if twin is None or twin.t[-1] < window[0]:
         return None
-    return beside_twin(windowed_extremes(rec.t, rec.errors, window), whole_run(rec.errors)["rms"], window, settings)
-
-
-def beside_twin(errors: dict, rms: dict, window, settings: dict) -> dict | None:
-    """A run's window errors (windowed_extremes) and whole-run RMS of its position errors beside the twin's."""
-    twin = twin_run(settings)
-    if twin is None or twin.t[-1] < window[0]:
-        return None
+    errors, rms = ours()
     e_twin = ERROR_SIGN * (twin.x - twin.extra["x_ref"])
     theirs = windowed_extremes(twin.t, e_twin, window)
     out = {}

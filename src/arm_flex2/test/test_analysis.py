@@ -234,8 +234,8 @@ def test_a_drive_and_a_real_time_loop_are_read_and_set_beside_their_twins(make_r
     from arm_common.system import simulate
     from arm_motor_drive.electrical import PERIOD_QUANTITIES
     settings = load("flex2-point").with_overrides({"controller": "pd", "duration": 0.05, "command": "zoh",
-                                                   "gains": "dlqr", "variant": "physical",
-                                                   "mode": "electrical"}).settings
+                                                   "gains": "dlqr", "variant": "physical", "Ts": 0.002,
+                                                   "current_limit": 3.5, "mode": "electrical"}).settings
     ideal = simulate("flex2", {**settings, "mode": "ideal"})
     t_ns = np.round(ideal.t * 1e9).astype(np.int64)
     names = [f"{q}/{m}" for q in PERIOD_QUANTITIES for m in ("motor1", "motor2")]
@@ -250,8 +250,9 @@ def test_a_drive_and_a_real_time_loop_are_read_and_set_beside_their_twins(make_r
     assert np.array_equal(rec.loop.held, np.arange(len(t_ns)) % 2 == 1)
     report = analyse(rec)
     Ts = settings["Ts"]
-    assert report["drive"] == {**drive_analysis.drive_report(rec.drive, Ts, math.inf),
-                               "ideal": report["drive"]["ideal"]}
+    assert Ts == 0.002 and report["drive"] == {**drive_analysis.drive_report(rec.drive, Ts, 3.5),
+                                               "ideal": report["drive"]["ideal"]}
+    assert report["drive"]["current_limited_s"][0] > 0                       # the run's own limit and step
     # The run is the ideal twin itself: beside the twin of mode=ideal, every difference is zero.
     assert all(row["difference"] == 0.0 for row in report["drive"]["ideal"].values())
     assert report["realtime"] == {**loop_timing.timing_report(rec.loop, Ts, []),
@@ -261,3 +262,61 @@ def test_a_drive_and_a_real_time_loop_are_read_and_set_beside_their_twins(make_r
     theirs = windowed_extremes(electrical.t, electrical.x - electrical.extra["x_ref"], (0.02, 0.05))
     assert report["realtime"]["lockstep"]["e1"]["twin"] == theirs["e1"]["signed"]
     assert report["realtime"]["lockstep"]["e1"]["difference"] != 0.0
+
+
+def test_the_window_edges_slack_is_one_nanosecond_exactly():
+    t = np.array([1.0 - 1.5e-9, 1.0 - 1e-9, 1.5, 2.0 + 1e-9, 2.0 + 1.5e-9])
+    e = np.zeros((5, 8))
+    e[:, 0] = [9.0, -1.0, 0.5, -2.0, 8.0]
+    assert windowed_extremes(t, e, (1.0, 2.0))["e1"]["signed"] == -2.0
+    assert windowed_extremes(t[:2], e[:2], (1.0, 2.0))["e1"]["signed"] == -1.0
+    with pytest.raises(NotAnalysable, match=r"recording spans 0\.000–3\.000 s\)$"):
+        windowed_extremes(np.array([0.0, 1.0, 3.0]), np.zeros((3, 8)), (15.0, 20.0))
+
+
+def test_a_window_that_starts_at_the_runs_end_is_its_last_quarter():
+    assert analysis.analysis_window({"window": [5.0, 9.0]}, 0.0, 5.0) == (
+        (3.75, 5.0), "the run ends at 5 s, before the window [5.0, 9.0]: last quarter used")
+    assert analysis.analysis_window({}, 0.5, 5.0) == ((0.5, 5.0), "")
+    assert analysis.analysis_window({"window": [1.0, 9.0]}, 0.0, 5.0, (2.0, 3.0)) == ((2.0, 3.0), "")
+
+
+def test_a_reports_description_and_its_defaults():
+    rec = synthetic(n=11, duration=1.0, diagnostics=[{"name": "sim", "message": "m", "values": {"steps": "99"}}])
+    changes = [{"step": 3, "name": "lqr_pid.Kp", "value": 1.0}]
+    rec.run_info["parameter_changes"] = changes
+    report = analyse(rec, (0.0, 1.0))
+    assert report["steps"] == 99 and report["sim_exit_code"] == -1          # a sim status without its exit code
+    assert report["parameter_changes"] == changes and report["settings"] == rec.run_info["settings"]
+    assert report["truncation_reason"] == "" and report["currents"]["note"] == (
+        "motor current at the start of each step; in policy mode the drive's current varies within the step")
+    bare = analyse(Flex2Recording(rec.t, rec.x, rec.x_ref, rec.motor_torque, {}, [], None, False, "", 0))
+    assert (bare["scenario"], bare["controller"], bare["settings"]) == ("unknown", "unknown", {})
+    assert bare["steps"] == 10 and bare["sim_exit_code"] is None
+
+
+def twin_settings(**overrides):
+    from arm_common.scenarios import load
+    return load("flex2-point").with_overrides({"controller": "pd", "duration": 0.05, **overrides}).settings
+
+
+def test_a_twin_that_reaches_the_window_is_compared_and_one_that_cannot_run_is_not():
+    settings = twin_settings()
+    twin = analysis.twin_run(settings)
+    rec = Flex2Recording(twin.t, twin.x, twin.extra["x_ref"], np.zeros((len(twin.t), 2)), {}, [], None, False, "", 0)
+    assert twin.t[-1] == 0.05
+    at_its_end = analysis.twin_comparison(rec, settings, (0.05, 0.06))     # the twin's last state is in it
+    assert at_its_end is not None and at_its_end["e1"]["difference"] == 0.0
+    assert analysis.twin_comparison(rec, settings, (0.04, 0.07)) is not None   # reaches it, ends inside
+    assert analysis.twin_comparison(rec, {"controller": "pd", "reference": "nowhere"}, (0.0, 0.05)) is None
+    reordered = dict(reversed(list(settings.items())))
+    assert analysis.twin_run(reordered) is twin                              # one twin per settings, any order
+
+
+def test_the_longest_twin_is_run_and_a_longer_one_is_not(monkeypatch):
+    monkeypatch.setattr(analysis, "LONGEST_TWIN_S", 0.04)
+    assert analysis.twin_run(twin_settings(duration=0.04)) is not None
+    assert analysis.twin_run(twin_settings(duration=0.041)) is None
+    no_duration = {k: v for k, v in twin_settings(Ts=0.005).items() if k != "duration"}
+    monkeypatch.setattr(analysis, "LONGEST_TWIN_S", 0.5)
+    assert analysis.twin_run(no_duration) is not None                      # the scenario's own duration runs
