@@ -1,75 +1,12 @@
 """Test support of arm_rrr's tests: the rrr-square scenario's settings, a private optimum cache, the numpy twin
 of case 1a, the parameters as docs/parameters.md publishes them, and a harness that runs a node in-process
-over DDS."""
-import math
-import os
-import re
-import time
-from pathlib import Path
+over DDS (tests/support/published_parameters, tests/support/node_harness)."""
 
 import pytest
+from node_harness import ros  # noqa: F401  (a fixture)
+from published_parameters import published  # noqa: F401  (a fixture)
 
 from arm_common import scenarios, system
-
-REPO = Path(__file__).resolve().parents[3]
-
-
-def _literal(text: str):
-    """A value as docs/parameters.md writes it (a scenario file's literal)."""
-    text = text.strip().strip("`")
-    if text.startswith("["):
-        return [_literal(item) for item in text[1:-1].split(", ")] if text != "[]" else []
-    special = {"null": None, "true": True, "false": False, ".inf": math.inf, "-.inf": -math.inf, '""': ""}
-    if text in special:
-        return special[text]
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
-def _bound(text: str):
-    return None if text in ("−∞", "∞") else float(text)
-
-
-def published_parameters(section: str) -> dict:
-    """The rows of docs/parameters.md under the heading `### <section>`: name -> its published type, default,
-    unit, range (min, max, length, choices, allow_inf) and description."""
-    lines = (REPO / "docs" / "parameters.md").read_text().splitlines()
-    rows = {}
-    for line in lines[lines.index(f"### {section}") + 1:]:
-        if line.startswith("#"):
-            break
-        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
-        if line.startswith("| `") and len(cells) >= 6:     # not the "runs the shared ones with" table
-            name, kind, default, unit, allowed, description = cells[:6]
-            bounds = re.search(r"\[(\S+), (\S+)\]", allowed)
-            length = re.search(r"length (\d+)", allowed)
-            rows[name.strip("`")] = {
-                "type": kind, "default": _literal(default), "unit": unit.replace("\\|", "|"),
-                "min": _bound(bounds.group(1)) if bounds else None, "max": _bound(bounds.group(2)) if bounds else None,
-                "length": int(length.group(1)) if length else None,
-                "choices": tuple(re.findall(r"`([^`]*)`", allowed)) if not bounds and not length else (),
-                "allow_inf": "`.inf` (unlimited)" in allowed, "description": description.replace("\\|", "|")}
-    return rows
-
-
-def as_published(p) -> dict:
-    """A Param in the published row's terms (numbers as floats)."""
-    def number(v):
-        if isinstance(v, list):
-            return [number(x) for x in v]
-        return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
-    return {"type": p.type, "default": number(p.default), "unit": p.unit,
-            "min": None if p.min is None else float(p.min), "max": None if p.max is None else float(p.max),
-            "length": p.length, "choices": tuple(p.choices), "allow_inf": p.allow_inf, "description": p.description}
-
-
-@pytest.fixture
-def published():
-    """published_parameters(section), and as_published(param) to compare a Param with its row."""
-    return published_parameters, as_published
-
 
 
 def rrr_square(**overrides) -> dict:
@@ -96,70 +33,3 @@ def twin_1a():
     from arm_rrr.system import rrr_twin
     nodes = system.resolve("rrr", rrr_square(case="1a", k_t=0.5, duration=0.6))
     return {n.name: n.params for n in nodes}, rrr_twin(nodes)
-
-
-class NodeHarness:
-    """A node of this package built in-process in a private ROS context (a leased ROS_DOMAIN_ID, loopback
-    only), beside a probe node that publishes real messages to it and records what it answers."""
-
-    def __init__(self, context):
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        self.context = context
-        self.executor = SingleThreadedExecutor(context=context)
-        self.probe = rclpy.create_node("probe", context=context)
-        self.executor.add_node(self.probe)
-        self.nodes = []
-
-    def start(self, node_class, **parameters):
-        """The node, built with `parameters` as its overrides (as a params file gives them)."""
-        from rclpy.parameter import Parameter
-        node = node_class(context=self.context,
-                          parameter_overrides=[Parameter(k, value=v) for k, v in parameters.items()])
-        self.nodes.append(node)
-        self.executor.add_node(node)
-        return node
-
-    def publisher(self, msg_type, topic, qos=None):
-        from arm_common.node_runtime import RUN_QOS
-        return self.probe.create_publisher(msg_type, topic, qos or RUN_QOS)
-
-    def recorder(self, msg_type, topic, qos=None):
-        """The messages the probe receives on `topic`, in order (a list that grows as the executor spins)."""
-        from arm_common.node_runtime import RUN_QOS
-        got = []
-        self.probe.create_subscription(msg_type, topic, got.append, qos or RUN_QOS)
-        return got
-
-    def spin_until(self, done, timeout=20.0, what="the condition"):
-        deadline = time.monotonic() + timeout
-        while not done():
-            assert time.monotonic() < deadline, f"{what} not met within {timeout} s"
-            self.executor.spin_once(timeout_sec=0.02)
-
-    def matched(self, *publishers):
-        """Spin until every publisher reaches a subscriber (DDS discovery)."""
-        self.spin_until(lambda: all(p.get_subscription_count() > 0 for p in publishers), what="matching")
-
-    def close(self):
-        self.executor.shutdown()
-        for node in [*self.nodes, self.probe]:
-            node.destroy_node()
-
-
-@pytest.fixture
-def ros():
-    """A NodeHarness in a private context on a leased domain."""
-    rclpy = pytest.importorskip("rclpy")
-    from arm_bringup.launcher import DomainLease
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    lease = DomainLease()
-    context = rclpy.context.Context()
-    rclpy.init(context=context, domain_id=lease.domain)
-    harness = NodeHarness(context)
-    try:
-        yield harness
-    finally:
-        harness.close()
-        rclpy.shutdown(context=context)
-        lease.release()
