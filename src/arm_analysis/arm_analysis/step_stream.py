@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from arm_analysis.step_metrics import StepMetrics
+from arm_analysis.step_metrics import StepMetrics, first_crossing
 
 
 class StepStream:
@@ -55,7 +55,7 @@ class StepStream:
         self.z_max = max(self.z_max, float(np.max(z)))
         for k, level in enumerate(self.levels):
             if math.isnan(self.crossings[k]):
-                self.crossings[k] = _first_crossing(t, z, level)
+                self.crossings[k] = first_crossing(t, z, level)
         self._settling(t, z)
         if self.with_effort:
             self.u_squares += float(np.sum(u[:-1] ** 2 * np.diff(t)))
@@ -81,14 +81,3 @@ class StepStream:
             peak_abs_u=self.peak_u if self.with_effort else math.nan,
             rms_u=math.sqrt(self.u_squares / span) if self.with_effort else math.nan,
         )
-
-
-def _first_crossing(t: np.ndarray, z: np.ndarray, level: float) -> float:
-    """The first time z reaches `level`, interpolated from the sample before; NaN if it does not here."""
-    above = np.nonzero(z >= level)[0]
-    if not above.size:
-        return math.nan
-    i = int(above[0])
-    if i == 0:
-        return float(t[0])
-    return float(t[i - 1] + (level - z[i - 1]) / (z[i] - z[i - 1]) * (t[i] - t[i - 1]))
