@@ -313,6 +313,18 @@ def fuzz_profile():
     return settings.get_profile(os.environ.get("ARM_FUZZ_PROFILE", "ci"))
 
 
+@pytest.fixture(scope="module", name="bag")
+def written_bag(tmp_path_factory):
+    """Fixture `bag`: the bag of known contents (write_bag), written once a module, that the fuzz tests damage."""
+    return write_bag(tmp_path_factory.mktemp("fuzz") / "run")
+
+
+@pytest.fixture(scope="module", name="mcap_bytes")
+def written_mcap_bytes(bag):
+    """Fixture `mcap_bytes`: the bytes of that bag's MCAP file."""
+    return next(bag.glob("*.mcap")).read_bytes()
+
+
 def a_bag_of(tmp, source, data: bytes):
     """A copy of the bag directory `source` in `tmp` whose .mcap holds `data`."""
     import shutil

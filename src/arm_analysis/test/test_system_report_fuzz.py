@@ -18,6 +18,7 @@ pytest.importorskip("mcap")
 
 from arm_common.errors import EXIT_BAD_INPUT  # noqa: E402
 from known_bags import a_bag_of, damaged, fuzz_profile  # noqa: E402
+from known_bags import written_bag, written_mcap_bytes  # noqa: E402, F401  (the fixtures bag, mcap_bytes)
 
 PROFILE = fuzz_profile()
 CHEAP = settings(PROFILE, max_examples=PROFILE.max_examples * 5)   # the pure readers: microseconds an example
@@ -39,17 +40,6 @@ def internal_error_logs(tmp_path_factory):
         os.environ.pop("ARM_LOG_DIR")
     else:
         os.environ["ARM_LOG_DIR"] = saved
-
-
-@pytest.fixture(scope="module")
-def bag(tmp_path_factory):
-    from known_bags import write_bag
-    return write_bag(tmp_path_factory.mktemp("fuzz") / "run")
-
-
-@pytest.fixture(scope="module")
-def mcap_bytes(bag):
-    return next(bag.glob("*.mcap")).read_bytes()
 
 
 @given(data=st.data())

@@ -19,19 +19,9 @@ from arm_recording.bag_reader import read_bag  # noqa: E402
 from arm_recording.readable_part import scan_mcap  # noqa: E402
 from arm_recording.reindex import reindex  # noqa: E402
 from known_bags import MCAP_MAGIC, a_bag_of, damaged, fuzz_profile  # noqa: E402
+from known_bags import written_bag, written_mcap_bytes  # noqa: E402, F401  (the fixtures bag, mcap_bytes)
 
 PROFILE = fuzz_profile()
-
-
-@pytest.fixture(scope="module")
-def bag(tmp_path_factory):
-    from known_bags import write_bag
-    return write_bag(tmp_path_factory.mktemp("fuzz") / "run")
-
-
-@pytest.fixture(scope="module")
-def mcap_bytes(bag):
-    return next(bag.glob("*.mcap")).read_bytes()
 
 
 @given(data=st.data())
